@@ -1,0 +1,33 @@
+# Two commands on a fresh machine:
+#   make demo   create .venv, install everything, run the main job on tasks/lever.yaml
+#   make test   create .venv if needed, run the test suite
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+TASK ?= tasks/lever.yaml
+
+.PHONY: demo test install lint schema clean
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $@
+
+install: $(BIN)/.installed
+
+demo: install
+	$(BIN)/reactdsl validate tasks/*.yaml
+	$(BIN)/reactdsl info $(TASK)
+
+test: install
+	$(BIN)/python -m pytest -q
+
+lint: install
+	$(BIN)/ruff check reactdsl tests
+
+schema: install
+	$(BIN)/reactdsl schema -o schemas/task.schema.json
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info

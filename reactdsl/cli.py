@@ -1,0 +1,143 @@
+"""The ``reactdsl`` command line."""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from . import __version__
+from .spec import SpecError, load_task
+
+app = typer.Typer(
+    name="reactdsl",
+    help="Compile declarative manipulation tasks into reactive controllers.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+out = Console(highlight=False)
+err = Console(stderr=True, highlight=False)
+
+EXIT_INVALID = 2
+
+
+def _version(value: bool) -> None:
+    if value:
+        out.print(f"reactdsl {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+) -> None:
+    """reactdsl: a task DSL and compiler for reactive robot manipulation."""
+
+
+@app.command()
+def validate(
+    files: Annotated[list[Path], typer.Argument(help="Task files (YAML).", show_default=False)],
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print problems only.")] = False,
+) -> None:
+    """Check task files: schema, names, URDFs. Prints every problem as file:line:col.
+
+    Exits 0 when all files are valid and 2 otherwise."""
+    bad = 0
+    for f in files:
+        try:
+            load_task(f)
+        except SpecError as exc:
+            bad += 1
+            for p in exc.problems:
+                err.print(p.format(), markup=False)
+            continue
+        if not quiet:
+            out.print(f"{f}: ok", markup=False)
+    if bad:
+        err.print(f"{bad} of {len(files)} file(s) invalid", markup=False)
+        raise typer.Exit(EXIT_INVALID)
+
+
+@app.command()
+def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> None:
+    """Validate a task file and show what it declares: robots, joints kept, DoF of q."""
+    from .spec.summary import summarize
+
+    try:
+        task = load_task(file)
+    except SpecError as exc:
+        for p in exc.problems:
+            err.print(p.format(), markup=False)
+        raise typer.Exit(EXIT_INVALID) from None
+    s = summarize(task, file.resolve().parent)
+    table = Table(title=f"task '{s.name}' ({file})", title_justify="left")
+    for col in ("part", "what", "DoF"):
+        table.add_column(col)
+    for r in s.robots:
+        base = " + planar base" if r.base_dof else ""
+        table.add_row(f"robot {r.name}", f"{r.urdf}, {len(r.joints)} joints{base}", str(r.dof))
+    for name, dof in s.object_dof.items():
+        table.add_row(f"object {name}", "", str(dof))
+    table.add_row("total", f"{s.placements} placements, {s.grasps} grasps, "
+                  f"{s.constraints} extra constraints, {s.loops} loop closures", str(s.dof))
+    out.print(table)
+
+
+@app.command()
+def schema(
+    output: Annotated[Path, typer.Option("--output", "-o", help="Where to write it.")] = Path(
+        "schemas/task.schema.json"),
+    check: Annotated[bool, typer.Option("--check", help="Exit 1 if the file is out of date.")
+                     ] = False,
+) -> None:
+    """Write the JSON Schema of task files (for editors and other tools)."""
+    from .spec.schema import schema_text
+
+    text = schema_text()
+    if check:
+        current = output.read_text() if output.is_file() else ""
+        if current != text:
+            err.print(f"{output} is out of date; run 'reactdsl schema -o {output}'",
+                      markup=False)
+            raise typer.Exit(1)
+        out.print(f"{output}: up to date", markup=False)
+        return
+    atomic_write(output, text)
+    out.print(f"wrote {output}", markup=False)
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write via a temporary file in the same folder and rename, so readers never see half."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def main() -> None:
+    """Console entry point: no traceback reaches the user for bad input."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        err.print("interrupted")
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

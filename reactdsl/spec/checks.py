@@ -1,0 +1,335 @@
+"""Cross-reference checks run after the schema: every name a task file uses must exist.
+
+Each check yields ``(path, message)`` with the field path of the offending value; the loader
+turns paths into file positions. Unknown names get a "did you mean" suggestion.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import PathT, did_you_mean
+from .objects import ObjectSpec
+from .task import TaskSpec
+from .urdf import UrdfError, UrdfInfo, read, resolve
+
+Issue = tuple[PathT, str]
+HELD = "held"
+
+
+@dataclass
+class Names:
+    """The task's namespaces, built once for all checks."""
+
+    robots: dict[str, int] = field(default_factory=dict)
+    objects: dict[str, ObjectSpec] = field(default_factory=dict)
+    frames: set[str] = field(default_factory=set)
+    obstacles: set[str] = field(default_factory=set)
+    urdf: dict[str, UrdfInfo] = field(default_factory=dict)
+    grippers: dict[str, set[str]] = field(default_factory=dict)
+    grasps_of: dict[str, list[str]] = field(default_factory=dict)
+
+    def states(self, obj: str, *, held: bool) -> set[str]:
+        o = self.objects[obj]
+        out = set(o.placements) | set(self.grasps_of.get(obj, []))
+        return out | {HELD} if held else out
+
+
+class Checker:
+    def __init__(self, task: TaskSpec, task_dir: Path):
+        self.t = task
+        self.dir = task_dir
+        self.n = Names()
+        self.issues: list[Issue] = []
+
+    def add(self, path: PathT, msg: str) -> None:
+        self.issues.append((path, msg))
+
+    def run(self) -> list[Issue]:
+        for step in (self.names, self.robots, self.frames, self.objects, self.grasps,
+                     self.obstacles, self.constraints, self.loops, self.collision,
+                     self.start_goal):
+            step()
+        return self.issues
+
+    # names ---------------------------------------------------------------------------
+    def names(self) -> None:
+        seen: dict[str, str] = {}
+
+        def claim(name: str, kind: str, path: PathT) -> None:
+            if name == "world":
+                self.add(path, "'world' is reserved for the world frame; choose another name")
+            elif name in seen:
+                self.add(path, f"duplicate name '{name}' (already used by {seen[name]})")
+            else:
+                seen[name] = kind
+
+        for i, r in enumerate(self.t.robots):
+            claim(r.name, "a robot", ("robots", i, "name"))
+            self.n.robots[r.name] = i
+        for i, f in enumerate(self.t.frames):
+            claim(f.name, "a frame", ("frames", i, "name"))
+            self.n.frames.add(f.name)
+        for i, o in enumerate(self.t.objects):
+            claim(o.name, "an object", ("objects", i, "name"))
+            self.n.objects[o.name] = o
+        for i, ob in enumerate(self.t.obstacles):
+            claim(ob.name, "an obstacle", ("obstacles", i, "name"))
+            self.n.obstacles.add(ob.name)
+
+    def _unique(self, items: list, path: PathT, what: str) -> None:
+        seen: set[str] = set()
+        for i, item in enumerate(items):
+            if item.name in seen:
+                self.add((*path, i, "name"), f"duplicate {what} name '{item.name}'")
+            seen.add(item.name)
+
+    # robots --------------------------------------------------------------------------
+    def robots(self) -> None:
+        for i, r in enumerate(self.t.robots):
+            p: PathT = ("robots", i)
+            self._unique(r.grippers, (*p, "grippers"), "gripper")
+            self.n.grippers[r.name] = {g.name for g in r.grippers}
+            try:
+                info = read(resolve(r.urdf.package, r.urdf.path, self.dir))
+            except UrdfError as exc:
+                field_ = "package" if "package '" in str(exc) and "not found;" in str(exc) \
+                    else "path"
+                self.add((*p, "urdf", field_), str(exc))
+                continue
+            self.n.urdf[r.name] = info
+            movable = info.movable_joints
+            j = r.joints
+            for k, name in enumerate(j.active or []):
+                if name not in info.joints:
+                    self.add((*p, "joints", "active", k),
+                             f"no joint '{name}' in {info.path.name}" + did_you_mean(name, movable))
+                elif name not in movable:
+                    self.add((*p, "joints", "active", k),
+                             f"joint '{name}' is {info.joints[name].type}, not movable")
+                elif name in j.locked:
+                    self.add((*p, "joints", "active", k),
+                             f"joint '{name}' is both active and locked")
+            for section in ("locked", "overrides"):
+                for name in getattr(j, section):
+                    if name not in movable:
+                        self.add((*p, "joints", section, name),
+                                 f"no movable joint '{name}' in {info.path.name}"
+                                 + did_you_mean(name, movable))
+            for name, value in j.locked.items():
+                uj = info.joints.get(name)
+                if uj and uj.type != "continuous" and not uj.lower - 1e-9 <= value <= uj.upper + 1e-9:
+                    self.add((*p, "joints", "locked", name),
+                             f"{value} is outside the joint's limits [{uj.lower}, {uj.upper}]")
+            for k, g in enumerate(r.grippers):
+                if g.frame not in info.links:
+                    self.add((*p, "grippers", k, "frame"),
+                             f"no link '{g.frame}' in {info.path.name}"
+                             + did_you_mean(g.frame, info.links))
+
+    # frames --------------------------------------------------------------------------
+    def _frame_parent(self, name: str, path: PathT) -> None:
+        if name != "world" and name not in self.n.frames:
+            self.add(path, f"unknown frame '{name}'"
+                     + did_you_mean(name, self.n.frames | {"world"}))
+
+    def frames(self) -> None:
+        parents = {f.name: f.parent for f in self.t.frames}
+        for i, f in enumerate(self.t.frames):
+            self._frame_parent(f.parent, ("frames", i, "parent"))
+            seen, cur = {f.name}, f.parent
+            while cur in parents:
+                if cur in seen:
+                    self.add(("frames", i, "parent"),
+                             f"frame '{f.name}' is its own ancestor (cycle through '{cur}')")
+                    break
+                seen.add(cur)
+                cur = parents[cur]
+
+    # objects -------------------------------------------------------------------------
+    def objects(self) -> None:
+        for i, o in enumerate(self.t.objects):
+            p: PathT = ("objects", i)
+            self._unique(o.handles, (*p, "handles"), "handle")
+            self._frame_parent(o.joint.parent, (*p, "joint", "parent"))
+            dof = o.joint.dof
+            if dof > 0 and not o.placements:
+                self.add((*p, "placements"),
+                         f"object '{o.name}' moves ({o.joint.type} joint) but has no placements; "
+                         "give it at least one rest state")
+            if dof == 0 and o.placements:
+                self.add((*p, "placements"), "a fixed object cannot have placements")
+            for name, pl in o.placements.items():
+                pp: PathT = (*p, "placements", name)
+                if name == HELD:
+                    self.add(pp, f"'{HELD}' is reserved for 'any grasp'; rename the placement")
+                if pl.kind == "q":
+                    if o.joint.type not in ("revolute", "prismatic"):
+                        self.add((*pp, "q"), f"'q' placements are for revolute/prismatic objects;"
+                                 f" a {o.joint.type} object uses 'pose' or 'surface'")
+                    elif len(pl.q) != dof:
+                        self.add((*pp, "q"), f"expected {dof} value(s), got {len(pl.q)}")
+                    elif o.joint.limits is not None:
+                        lo, hi = o.joint.limits
+                        if not lo <= pl.q[0] <= hi:
+                            self.add((*pp, "q", 0), f"{pl.q[0]} is outside the joint limits "
+                                     f"[{lo}, {hi}]")
+                elif o.joint.type != "free":
+                    self.add((*pp, pl.kind), f"'{pl.kind}' placements are for free objects; "
+                             f"a {o.joint.type} object uses 'q'")
+                elif pl.kind == "surface":
+                    self._frame_parent(pl.surface, (*pp, "surface"))
+
+    def grasps(self) -> None:
+        labels: set[str] = set()
+        for i, g in enumerate(self.t.grasps):
+            p: PathT = ("grasps", i)
+            robot, grip = g.gripper.split("/", 1)
+            if robot not in self.n.robots:
+                self.add((*p, "gripper"), f"unknown robot '{robot}'"
+                         + did_you_mean(robot, self.n.robots))
+            elif grip not in self.n.grippers.get(robot, set()):
+                self.add((*p, "gripper"), f"robot '{robot}' has no gripper '{grip}'"
+                         + did_you_mean(grip, self.n.grippers[robot]))
+            obj, handle = g.handle.split("/", 1)
+            o = self.n.objects.get(obj)
+            if o is None:
+                self.add((*p, "handle"), f"unknown object '{obj}'"
+                         + did_you_mean(obj, self.n.objects))
+                continue
+            if handle not in {h.name for h in o.handles}:
+                self.add((*p, "handle"), f"object '{obj}' has no handle '{handle}'"
+                         + did_you_mean(handle, [h.name for h in o.handles]))
+            if o.joint.dof == 0:
+                self.add((*p, "handle"), f"object '{obj}' is fixed and cannot be grasped")
+            if g.label in labels:
+                self.add((*p, "name" if g.name else "handle"), f"duplicate grasp '{g.label}'")
+            elif g.label in o.placements:
+                self.add((*p, "name"), f"grasp name '{g.label}' is also a placement of '{obj}'")
+            labels.add(g.label)
+            self.n.grasps_of.setdefault(obj, []).append(g.label)
+
+    def obstacles(self) -> None:
+        for i, ob in enumerate(self.t.obstacles):
+            self._frame_parent(ob.parent, ("obstacles", i, "parent"))
+
+    # references ----------------------------------------------------------------------
+    def ref(self, ref: str, path: PathT, *, whole_robot: bool = False, joint: bool = False
+            ) -> None:
+        """Check 'world', 'frame', 'object', 'obstacle', 'robot/link|gripper', 'object/handle'.
+
+        With ``joint`` the reference names a joint: 'robot/joint' or a one-DoF object."""
+        head, _, tail = ref.partition("/")
+        if not tail:
+            if joint:
+                o = self.n.objects.get(ref)
+                if o is None or o.joint.dof != 1:
+                    one = [n for n, o in self.n.objects.items() if o.joint.dof == 1]
+                    self.add(path, f"'{ref}' is not 'robot/joint' or a one-DoF object"
+                             + did_you_mean(ref, one))
+                return
+            plain = {"world"} | self.n.frames | set(self.n.objects) | self.n.obstacles
+            if whole_robot:
+                plain |= set(self.n.robots)
+            if ref not in plain:
+                self.add(path, f"unknown frame '{ref}'" + did_you_mean(ref, plain))
+            return
+        if head in self.n.robots:
+            info = self.n.urdf.get(head)
+            if info is None:
+                return  # the URDF problem is reported already
+            if joint:
+                names = info.movable_joints
+                what = "joint"
+            else:
+                names = info.links + sorted(self.n.grippers.get(head, ()))
+                what = "link or gripper"
+            if tail not in names:
+                self.add(path, f"robot '{head}' has no {what} '{tail}'"
+                         + did_you_mean(tail, names))
+            return
+        if head in self.n.objects and not joint:
+            handles = [h.name for h in self.n.objects[head].handles]
+            if tail not in handles:
+                self.add(path, f"object '{head}' has no handle '{tail}'"
+                         + did_you_mean(tail, handles))
+            return
+        owners = set(self.n.robots) | (set() if joint else set(self.n.objects))
+        self.add(path, f"unknown robot or object '{head}'" + did_you_mean(head, owners))
+
+    def body_refs(self, body, path: PathT) -> None:
+        kind = body.kind
+        c = body.body
+        p: PathT = (*path, kind)
+        if kind in ("position", "orientation", "relative_pose"):
+            self.ref(c.frame, (*p, "frame"))
+            self.ref(c.relative_to, (*p, "relative_to"))
+        elif kind == "distance":
+            self.ref(c.a, (*p, "a"))
+            self.ref(c.b, (*p, "b"))
+        elif kind == "pointing":
+            self.ref(c.frame, (*p, "frame"))
+            self.ref(c.target, (*p, "target"))
+        elif kind == "joint_range":
+            self.ref(c.joint, (*p, "joint"), joint=True)
+
+    def when(self, w, path: PathT) -> None:
+        for key in ("holding", "not_holding"):
+            for k, name in enumerate(getattr(w, key)):
+                if name not in self.n.objects:
+                    self.add((*path, key, k), f"unknown object '{name}'"
+                             + did_you_mean(name, self.n.objects))
+                elif not self.n.grasps_of.get(name):
+                    self.add((*path, key, k), f"object '{name}' has no grasps, so it is never held")
+        self.mode_map(w.mode, path + ("mode",), held=True, complete=False)
+
+    def mode_map(self, mode: dict[str, str], path: PathT, *, held: bool, complete: bool) -> None:
+        for obj, state in mode.items():
+            if obj not in self.n.objects:
+                self.add((*path, obj), f"unknown object '{obj}'"
+                         + did_you_mean(obj, self.n.objects))
+                continue
+            states = self.n.states(obj, held=held)
+            if state not in states:
+                self.add((*path, obj), f"object '{obj}' has no state '{state}'"
+                         + did_you_mean(state, states))
+        if complete:
+            for obj, o in self.n.objects.items():
+                if o.joint.dof > 0 and obj not in mode:
+                    states = ", ".join(sorted(self.n.states(obj, held=False)))
+                    self.add(path, f"missing object '{obj}'; give its start state ({states})")
+
+    def constraints(self) -> None:
+        self._unique(self.t.constraints, ("constraints",), "constraint")
+        for i, c in enumerate(self.t.constraints):
+            self.body_refs(c, ("constraints", i))
+            if c.when is not None:
+                self.when(c.when, ("constraints", i, "when"))
+
+    def loops(self) -> None:
+        for i, lp in enumerate(self.t.loops):
+            self.ref(lp.a, ("loops", i, "a"))
+            self.ref(lp.b, ("loops", i, "b"))
+            if lp.a == lp.b:
+                self.add(("loops", i, "b"), "a loop closes two different frames; a = b here")
+
+    def collision(self) -> None:
+        for key in ("exclude", "include"):
+            for i, pair in enumerate(getattr(self.t.collision, key)):
+                for k, ref in enumerate(pair):
+                    self.ref(ref, ("collision", key, i, k), whole_robot=True)
+
+    def start_goal(self) -> None:
+        self.mode_map(self.t.start.mode, ("start", "mode"), held=False, complete=True)
+        for key in self.t.start.q:
+            self.ref(key, ("start", "q", key), joint=True)
+        self.mode_map(self.t.goal.mode, ("goal", "mode"), held=True, complete=False)
+        for i, body in enumerate(self.t.goal.region):
+            self.body_refs(body, ("goal", "region", i))
+
+
+def check(task: TaskSpec, task_dir: Path) -> Iterator[Issue]:
+    """All cross-reference problems of a schema-valid task."""
+    yield from Checker(task, task_dir).run()

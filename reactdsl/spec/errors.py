@@ -1,0 +1,61 @@
+"""Problems found in a task file, and how they are printed.
+
+Every problem carries the file, a 1-based line and column, the dotted field path and a
+message, and prints as ``file:line:col: field.path: message`` so editors and terminals can
+jump to it.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+PathT = tuple[str | int, ...]
+
+
+@dataclass(frozen=True, order=True)
+class Problem:
+    """One error in a task file."""
+
+    file: str
+    line: int
+    column: int
+    field: str
+    message: str
+
+    def format(self) -> str:
+        field = f"{self.field}: " if self.field else ""
+        return f"{self.file}:{self.line}:{self.column}: {field}{self.message}"
+
+
+class SpecError(Exception):
+    """Raised when a task file is invalid; holds every problem found, sorted by position."""
+
+    def __init__(self, problems: Sequence[Problem]):
+        self.problems = sorted(set(problems))
+        super().__init__("\n".join(p.format() for p in self.problems))
+
+
+def dotted(path: PathT) -> str:
+    """Render a field path as ``robots[0].urdf.path``."""
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """A `` (did you mean 'x'?)`` suffix naming the closest choice, or a list of the choices."""
+    options = sorted({str(c) for c in choices})
+    close = difflib.get_close_matches(word, options, n=1, cutoff=0.6)
+    if close:
+        return f"; did you mean '{close[0]}'?"
+    if not options:
+        return ""
+    shown = ", ".join(f"'{o}'" for o in options[:8])
+    more = ", ..." if len(options) > 8 else ""
+    return f"; expected one of {shown}{more}"

@@ -1,0 +1,25 @@
+"""Start and goal: mode conditions (object -> state) and optional regions."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from .common import Float, Name, Strict
+from .constraints import ConstraintBody
+
+
+class Start(Strict):
+    """The start mode gives every movable object a state (placement or grasp name). ``q`` pins
+    coordinates ('robot/joint' or 'object') of the nominal start; random starts for training
+    and evaluation are drawn in this mode."""
+
+    mode: dict[Name, Name]
+    q: dict[str, Float] = Field(default_factory=dict)
+
+
+class Goal(Strict):
+    """The goal set: every object listed is in that state (a placement, a grasp or ``held``),
+    and every ``region`` constraint holds."""
+
+    mode: dict[Name, Name] = Field(min_length=1)
+    region: list[ConstraintBody] = Field(default_factory=list)

@@ -1,0 +1,45 @@
+"""High-level policy and training parameters (paper Sections IV-B, V-A; paper defaults)."""
+
+from __future__ import annotations
+
+from pydantic import Field, model_validator
+
+from .common import PositiveFloat, Strict
+
+
+class Rollout(Strict):
+    """At run time, roll out the ``actions`` best actions for ``steps`` decisions each."""
+
+    enabled: bool = True
+    actions: int = Field(default=4, ge=1)
+    steps: int = Field(default=4, ge=1)
+
+
+class Network(Strict):
+    """Dense(width), then ``blocks`` residual blocks of two Dense(width) with ELU."""
+
+    width: int = Field(default=64, ge=1)
+    blocks: int = Field(default=6, ge=0)
+
+
+class LearningSpec(Strict):
+    decision_hz: PositiveFloat = Field(default=1.0, description="Policy decisions per second.")
+    horizon_s: PositiveFloat = Field(default=60.0, description="Episode time limit (s).")
+    episodes: int = Field(default=10000, ge=1, description="Offline data episodes.")
+    max_steps: int = Field(default=1000, ge=1, description="Decisions per data episode.")
+    repeat: list[int] = Field(default_factory=lambda: [0, 10], min_length=2, max_length=2,
+                              description="Extra repetitions of a random action: [min, max].")
+    gamma: float = Field(default=0.95, gt=0, le=1)
+    batch_size: int = Field(default=320, ge=1)
+    learning_rate: PositiveFloat = 1e-4
+    epochs: int = Field(default=100, ge=1)
+    network: Network = Field(default_factory=Network)
+    rollout: Rollout = Field(default_factory=Rollout)
+    seed: int = Field(default=0, ge=0)
+
+    @model_validator(mode="after")
+    def _repeat(self) -> LearningSpec:
+        lo, hi = self.repeat
+        if lo < 0 or lo > hi:
+            raise ValueError(f"'repeat' must be [min, max] with 0 ≤ min ≤ max (got {self.repeat})")
+        return self

@@ -1,0 +1,14 @@
+"""Rules that filter the product of object states into the modes of the graph."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from .common import Strict
+
+
+class Rules(Strict):
+    """``max_held``: at most this many objects grasped at once (``null``: no limit). A gripper
+    always holds at most one object; each object at most its ``max_grasps`` grippers."""
+
+    max_held: int | None = Field(default=1, ge=1)

@@ -1,0 +1,172 @@
+"""A safe YAML loader that remembers where every node came from.
+
+Built on ``yaml.SafeLoader``'s composer, so no Python object is ever constructed from a tag.
+Each value and each mapping key gets its 1-based (line, column), keyed by its field path, so
+that later checks can point at the exact spot. Duplicate keys, non-string keys, alias
+expansion bombs and oversized files are rejected with a position.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+from .errors import PathT, Problem, SpecError
+
+MAX_FILE_BYTES = 2 * 1024 * 1024
+"""Task files are hand-written; anything larger is almost certainly a mistake."""
+
+MAX_NODES = 200_000
+"""Bound on nodes after alias expansion, which defeats 'billion laughs' style files."""
+
+Pos = tuple[int, int]
+
+
+@dataclass
+class Located:
+    """Plain data loaded from YAML plus the positions of its values and keys."""
+
+    data: Any
+    values: dict[PathT, Pos] = field(default_factory=dict)
+    keys: dict[PathT, Pos] = field(default_factory=dict)
+
+    def position(self, path: PathT, *, key: bool = False) -> Pos:
+        """Position of the node at ``path`` or, failing that, of its closest ancestor."""
+        if key and path in self.keys:
+            return self.keys[path]
+        for n in range(len(path), -1, -1):
+            pos = self.values.get(path[:n])
+            if pos is not None:
+                return pos
+        return (1, 1)
+
+
+def _mark(node: yaml.Node) -> Pos:
+    return (node.start_mark.line + 1, node.start_mark.column + 1)
+
+
+class _Builder:
+    def __init__(self, filename: str):
+        self.filename = filename
+        self.out = Located(None)
+        self.count = 0
+        self.problems: list[Problem] = []
+
+    def problem(self, pos: Pos, path: PathT, msg: str) -> None:
+        from .errors import dotted
+
+        self.problems.append(Problem(self.filename, pos[0], pos[1], dotted(path), msg))
+
+    def scalar(self, node: yaml.ScalarNode, path: PathT) -> Any:
+        try:
+            return _SCALAR_LOADER.construct_object(node)
+        except (yaml.YAMLError, ValueError, OverflowError):
+            self.problem(_mark(node), path, f"cannot read the value {node.value!r}")
+            return None
+
+    def build(self, node: yaml.Node, path: PathT, depth: int = 0) -> Any:
+        self.count += 1
+        if self.count > MAX_NODES:
+            raise _TooBig(_mark(node))
+        if depth > 64:
+            raise _TooDeep(_mark(node))
+        self.out.values[path] = _mark(node)
+        if node.tag not in _STANDARD_TAGS:
+            self.problem(_mark(node), path, f"YAML tag '{node.tag}' is not allowed in task "
+                         "files; remove it")
+            return None
+        if isinstance(node, yaml.ScalarNode):
+            return self.scalar(node, path)
+        if isinstance(node, yaml.SequenceNode):
+            return [self.build(child, (*path, i), depth + 1) for i, child in enumerate(node.value)]
+        assert isinstance(node, yaml.MappingNode)
+        result: dict[str, Any] = {}
+        for key_node, value_node in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                self.problem(_mark(key_node), path, "YAML merge keys ('<<') are not supported; "
+                             "write the fields out")
+                continue
+            if not isinstance(key_node, yaml.ScalarNode):
+                self.problem(_mark(key_node), path, "mapping keys must be plain strings")
+                continue
+            key = self.scalar(key_node, path)
+            if not isinstance(key, str):
+                self.problem(_mark(key_node), path,
+                             f"mapping key {key_node.value!r} must be a string; quote it")
+                continue
+            if key in result:
+                first = self.out.keys[(*path, key)]
+                self.problem(_mark(key_node), (*path, key),
+                             f"duplicate key '{key}' (first defined at line {first[0]})")
+                continue
+            self.out.keys[(*path, key)] = _mark(key_node)
+            result[key] = self.build(value_node, (*path, key), depth + 1)
+        return result
+
+
+class _TooBig(Exception):
+    def __init__(self, pos: Pos):
+        self.pos = pos
+
+
+class _TooDeep(_TooBig):
+    pass
+
+
+_SCALAR_LOADER = yaml.SafeLoader("")
+_STANDARD_TAGS = frozenset(
+    f"tag:yaml.org,2002:{t}"
+    for t in ("str", "int", "float", "bool", "null", "seq", "map", "timestamp", "binary")
+)
+
+
+def load_yaml(text: str | bytes, filename: str) -> Located:
+    """Parse one YAML document into plain data with positions; raise SpecError on any problem."""
+    def fail(pos: Pos, msg: str) -> SpecError:
+        return SpecError([Problem(filename, pos[0], pos[1], "", msg)])
+
+    if len(text) > MAX_FILE_BYTES:
+        raise fail((1, 1), f"file is {len(text)} bytes; task files are limited to "
+                           f"{MAX_FILE_BYTES} bytes")
+    if isinstance(text, bytes):
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise fail((1, 1), f"file is not UTF-8 text (byte {exc.start}); is this a YAML "
+                               "task file?") from None
+    if "\x00" in text:
+        raise fail((1, 1), "file contains NUL bytes; is this a YAML task file?")
+    try:
+        docs = list(yaml.compose_all(text, Loader=yaml.SafeLoader))
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        pos = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        what = exc.problem or exc.context or "invalid YAML"
+        raise fail(pos, f"invalid YAML: {what}") from None
+    except yaml.YAMLError as exc:
+        raise fail((1, 1), f"invalid YAML: {exc}") from None
+    except RecursionError:
+        raise fail((1, 1), "YAML nesting is too deep") from None
+    docs = [d for d in docs if d is not None]
+    if not docs:
+        raise fail((1, 1), "file is empty; a task file needs at least 'name', 'robots', "
+                           "'start' and 'goal'")
+    if len(docs) > 1:
+        raise fail(_mark(docs[1]), "file holds several YAML documents ('---'); put one task "
+                                   "in each file")
+    builder = _Builder(filename)
+    try:
+        data = builder.build(docs[0], ())
+    except _TooDeep as exc:
+        raise fail(exc.pos, "YAML nesting deeper than 64 levels") from None
+    except _TooBig as exc:
+        raise fail(exc.pos, f"YAML expands to more than {MAX_NODES} nodes (aliases "
+                            "referring to aliases?); write the task out plainly") from None
+    except yaml.YAMLError as exc:
+        raise fail((1, 1), f"invalid YAML: {exc}") from None
+    if builder.problems:
+        raise SpecError(builder.problems)
+    builder.out.data = data
+    return builder.out
