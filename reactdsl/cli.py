@@ -57,7 +57,7 @@ def validate(
         except SpecError as exc:
             bad += 1
             for p in exc.problems:
-                err.print(p.format(), markup=False)
+                err.print(p.format(), markup=False, emoji=False, soft_wrap=True)
             continue
         if not quiet:
             out.print(f"{f}: ok", markup=False)
@@ -75,7 +75,7 @@ def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> Non
         task = load_task(file)
     except SpecError as exc:
         for p in exc.problems:
-            err.print(p.format(), markup=False)
+            err.print(p.format(), markup=False, emoji=False, soft_wrap=True)
         raise typer.Exit(EXIT_INVALID) from None
     s = summarize(task, file.resolve().parent)
     table = Table(title=f"task '{s.name}' ({file})", title_justify="left")

@@ -13,7 +13,7 @@ from pathlib import Path
 from .errors import PathT, did_you_mean
 from .objects import ObjectSpec
 from .task import TaskSpec
-from .urdf import UrdfError, UrdfInfo, read, resolve
+from .urdf import UrdfError, UrdfInfo, near_file, read, resolve
 
 Issue = tuple[PathT, str]
 HELD = "held"
@@ -95,15 +95,15 @@ class Checker:
             try:
                 info = read(resolve(r.urdf.package, r.urdf.path, self.dir))
             except UrdfError as exc:
-                field_ = "package" if "package '" in str(exc) and "not found;" in str(exc) \
-                    else "path"
-                self.add((*p, "urdf", field_), str(exc))
+                self.add((*p, "urdf", exc.field), str(exc))
                 continue
             self.n.urdf[r.name] = info
             movable = info.movable_joints
             j = r.joints
             for k, name in enumerate(j.active or []):
-                if name not in info.joints:
+                if name in (j.active or [])[:k]:
+                    self.add((*p, "joints", "active", k), f"joint '{name}' is listed twice")
+                elif name not in info.joints:
                     self.add((*p, "joints", "active", k),
                              f"no joint '{name}' in {info.path.name}" + did_you_mean(name, movable))
                 elif name not in movable:
@@ -120,7 +120,8 @@ class Checker:
                                  + did_you_mean(name, movable))
             for name, value in j.locked.items():
                 uj = info.joints.get(name)
-                if uj and uj.type != "continuous" and not uj.lower - 1e-9 <= value <= uj.upper + 1e-9:
+                inside = uj is None or uj.lower - 1e-9 <= value <= uj.upper + 1e-9
+                if uj and uj.type != "continuous" and not inside:
                     self.add((*p, "joints", "locked", name),
                              f"{value} is outside the joint's limits [{uj.lower}, {uj.upper}]")
             for k, g in enumerate(r.grippers):
@@ -136,23 +137,27 @@ class Checker:
                      + did_you_mean(name, self.n.frames | {"world"}))
 
     def frames(self) -> None:
-        parents = {f.name: f.parent for f in self.t.frames}
+        parents = {f.name: f.parent for f in self.t.frames if f.name != "world"}
+        reported: set[str] = set()
         for i, f in enumerate(self.t.frames):
             self._frame_parent(f.parent, ("frames", i, "parent"))
-            seen, cur = {f.name}, f.parent
-            while cur in parents:
-                if cur in seen:
-                    self.add(("frames", i, "parent"),
-                             f"frame '{f.name}' is its own ancestor (cycle through '{cur}')")
-                    break
-                seen.add(cur)
+            if f.name == "world" or f.name in reported:
+                continue
+            chain, cur = [f.name], f.parent
+            while cur in parents and cur not in chain:
+                chain.append(cur)
                 cur = parents[cur]
+            if cur == f.name:  # f lies on a cycle: report it once, at its first frame
+                reported.update(chain)
+                loop = " -> ".join([*chain, f.name])
+                self.add(("frames", i, "parent"), f"frame parents form a cycle: {loop}")
 
     # objects -------------------------------------------------------------------------
     def objects(self) -> None:
         for i, o in enumerate(self.t.objects):
             p: PathT = ("objects", i)
             self._unique(o.handles, (*p, "handles"), "handle")
+            self._meshes(o.geometry, (*p, "geometry"))
             self._frame_parent(o.joint.parent, (*p, "joint", "parent"))
             dof = o.joint.dof
             if dof > 0 and not o.placements:
@@ -211,8 +216,24 @@ class Checker:
             labels.add(g.label)
             self.n.grasps_of.setdefault(obj, []).append(g.label)
 
+    def _meshes(self, geometry: list, path: PathT) -> None:
+        """Mesh files are relative to the task file and must exist."""
+        for k, g in enumerate(geometry):
+            if g.mesh is None:
+                continue
+            try:
+                found = (self.dir / g.mesh.file).is_file()
+            except (OSError, ValueError):
+                found = False
+            if not found:
+                near = near_file(self.dir, g.mesh.file)
+                self.add((*path, k, "mesh", "file"),
+                         f"mesh file '{g.mesh.file}' not found in the task file's folder"
+                         + (f"; did you mean '{near}'?" if near else ""))
+
     def obstacles(self) -> None:
         for i, ob in enumerate(self.t.obstacles):
+            self._meshes(ob.geometry, ("obstacles", i, "geometry"))
             self._frame_parent(ob.parent, ("obstacles", i, "parent"))
 
     # references ----------------------------------------------------------------------

@@ -8,6 +8,7 @@ jump to it.
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -25,8 +26,9 @@ class Problem:
     message: str
 
     def format(self) -> str:
+        """One line; control characters from the file show as escapes (``\\r``, ``\\x00``)."""
         field = f"{self.field}: " if self.field else ""
-        return f"{self.file}:{self.line}:{self.column}: {field}{self.message}"
+        return one_line(f"{self.file}:{self.line}:{self.column}: {field}{self.message}")
 
 
 class SpecError(Exception):
@@ -37,15 +39,28 @@ class SpecError(Exception):
         super().__init__("\n".join(p.format() for p in self.problems))
 
 
+def one_line(text: str) -> str:
+    """``text`` with line breaks and other control characters escaped, so that every problem
+    prints as exactly one line."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in text)
+
+
 def dotted(path: PathT) -> str:
     """Render a field path as ``robots[0].urdf.path``."""
     out = ""
     for part in path:
         if isinstance(part, int):
             out += f"[{part}]"
+        elif not _PLAIN_KEY.fullmatch(part):
+            out += f"[{part!r}]"  # a key with spaces or dots: placements['fully closed']
         else:
             out += f".{part}" if out else str(part)
     return out
+
+
+_PLAIN_KEY = re.compile(r"[A-Za-z0-9_\-/]+")
 
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str:

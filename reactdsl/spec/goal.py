@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from .common import Float, Name, Strict
 from .constraints import ConstraintBody
@@ -21,5 +21,11 @@ class Goal(Strict):
     """The goal set: every object listed is in that state (a placement, a grasp or ``held``),
     and every ``region`` constraint holds."""
 
-    mode: dict[Name, Name] = Field(min_length=1)
+    mode: dict[Name, Name] = Field(default_factory=dict)
     region: list[ConstraintBody] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _not_empty(self) -> Goal:
+        if not self.mode and not self.region:
+            raise ValueError("a goal needs a 'mode' condition, a 'region' or both")
+        return self

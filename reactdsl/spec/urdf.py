@@ -55,7 +55,12 @@ class UrdfInfo:
 
 
 class UrdfError(Exception):
-    """A URDF that cannot be found or read; the message says why."""
+    """A URDF that cannot be found or read; the message says why and ``field`` names the
+    task-file field at fault ('package' or 'path')."""
+
+    def __init__(self, message: str, field: str = "path"):
+        super().__init__(message)
+        self.field = field
 
 
 def share_roots() -> list[Path]:
@@ -77,38 +82,68 @@ def share_roots() -> list[Path]:
 
 def package_dir(package: str) -> Path:
     """The share folder of ``package``; raise UrdfError naming where it looked."""
+    import difflib
+
     roots = share_roots()
     for root in roots:
         if (root / package).is_dir():
             return root / package
+    known: set[str] = set()
+    for root in roots:
+        try:
+            known.update(p.name for p in root.iterdir() if p.is_dir())
+        except OSError:
+            continue
+    close = difflib.get_close_matches(package, sorted(known), n=1, cutoff=0.8)
+    if close:
+        raise UrdfError(f"package '{package}' not found; did you mean '{close[0]}'?", "package")
     looked = ", ".join(str(r) for r in roots) or "no package folders"
     hint = " (pip install example-robot-data)" if package == "example-robot-data" else ""
-    raise UrdfError(f"package '{package}' not found{hint}; looked in {looked}")
+    raise UrdfError(f"package '{package}' not found{hint}; looked in {looked} (add folders "
+                    "with REACTDSL_PACKAGE_PATH)", "package")
 
 
 def resolve(package: str | None, path: str, task_dir: Path) -> Path:
     """Absolute path of a URDF given by package + path, or by a path relative to the task."""
     base = package_dir(package) if package else task_dir
-    full = (base / path).resolve()
-    if not full.is_file():
-        where = f"package '{package}'" if package else f"folder {task_dir}"
-        near = _near_files(full)
-        raise UrdfError(f"URDF file '{path}' not found in {where}{near}")
+    try:
+        full = (base / path).resolve()
+        found = full.is_file()
+    except (OSError, ValueError, RuntimeError):
+        found = False
+    if not found:
+        where = f"package '{package}'" if package else "the task file's folder"
+        near = near_file(base, path)
+        hint = f"; did you mean '{near}'?" if near else ""
+        raise UrdfError(f"URDF file '{path}' not found in {where}{hint}")
     return full
 
 
-def _near_files(missing: Path) -> str:
+def near_file(base: Path, path: str) -> str | None:
+    """``path`` with each missing part replaced by its closest sibling, if that names a file:
+    'robots/ur5_description/urdf/ur5_robt.urdf' -> 'robots/ur_description/urdf/ur5_robot.urdf'."""
     import difflib
 
-    parent = missing.parent
-    while not parent.is_dir() and parent != parent.parent:
-        parent = parent.parent
-    try:
-        names = [p.name for p in parent.iterdir()]
-    except OSError:
-        return ""
-    close = difflib.get_close_matches(missing.name, names, n=1, cutoff=0.6)
-    return f"; did you mean '{parent / close[0]}'?" if close else ""
+    parts = Path(path).parts
+    if not parts or Path(path).is_absolute():
+        return None
+    cur = base
+    fixed: list[str] = []
+    for part in parts:
+        try:
+            if part in ("..", ".") or (cur / part).exists():
+                fixed.append(part)
+                cur = cur / part
+                continue
+            names = sorted(p.name for p in cur.iterdir())
+        except (OSError, ValueError):
+            return None
+        close = difflib.get_close_matches(part, names, n=1, cutoff=0.6)
+        if not close:
+            return None
+        fixed.append(close[0])
+        cur = cur / close[0]
+    return "/".join(fixed) if cur.is_file() and fixed != list(parts) else None
 
 
 def _float(value: str | None, default: float) -> float:

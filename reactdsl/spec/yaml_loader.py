@@ -21,6 +21,11 @@ MAX_FILE_BYTES = 2 * 1024 * 1024
 MAX_NODES = 200_000
 """Bound on nodes after alias expansion, which defeats 'billion laughs' style files."""
 
+MAX_DEPTH = 64
+"""Deepest nesting of collections; task files nest a handful of levels."""
+
+TOO_BIG = f"file is larger than {MAX_FILE_BYTES} bytes, the limit for task files"
+
 Pos = tuple[int, int]
 
 
@@ -70,11 +75,14 @@ class _Builder:
         self.count += 1
         if self.count > MAX_NODES:
             raise _TooBig(_mark(node))
-        if depth > 64:
+        if depth > MAX_DEPTH:
             raise _TooDeep(_mark(node))
         self.out.values[path] = _mark(node)
         if node.tag not in _STANDARD_TAGS:
-            self.problem(_mark(node), path, f"YAML tag '{node.tag}' is not allowed in task "
+            tag = node.tag
+            if tag.startswith(_YAML_TAG_PREFIX):
+                tag = "!!" + tag.removeprefix(_YAML_TAG_PREFIX)
+            self.problem(_mark(node), path, f"YAML tag '{tag}' is not allowed in task "
                          "files; remove it")
             return None
         if isinstance(node, yaml.ScalarNode):
@@ -116,10 +124,33 @@ class _TooDeep(_TooBig):
 
 
 _SCALAR_LOADER = yaml.SafeLoader("")
+_YAML_TAG_PREFIX = "tag:yaml.org,2002:"
 _STANDARD_TAGS = frozenset(
-    f"tag:yaml.org,2002:{t}"
+    f"{_YAML_TAG_PREFIX}{t}"
     for t in ("str", "int", "float", "bool", "null", "seq", "map", "timestamp", "binary")
 )
+
+
+def _line_col(text: str | bytes, offset: int) -> Pos:
+    """1-based line and column of a character (or byte) offset."""
+    nl = "\n" if isinstance(text, str) else b"\n"
+    line = text.count(nl, 0, offset) + 1
+    return (line, offset - (text.rfind(nl, 0, offset) + 1) + 1)
+
+
+def _yaml_error(exc: yaml.MarkedYAMLError) -> tuple[Pos, str]:
+    """Position and one-line message of a PyYAML parse error."""
+    mark = exc.problem_mark or exc.context_mark
+    pos = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+    what = exc.problem or exc.context or "invalid YAML"
+    if exc.context and exc.problem and exc.context_mark is not None and (
+            exc.problem_mark is None or exc.context_mark.line != exc.problem_mark.line
+            or exc.context_mark.column != exc.problem_mark.column):
+        cm = exc.context_mark
+        what += f" ({exc.context} at line {cm.line + 1}, column {cm.column + 1})"
+    if "'\\t'" in what:
+        what += "; YAML does not allow tabs for indentation, use spaces"
+    return pos, "invalid YAML: " + " ".join(what.split())
 
 
 def load_yaml(text: str | bytes, filename: str) -> Located:
@@ -127,30 +158,40 @@ def load_yaml(text: str | bytes, filename: str) -> Located:
     def fail(pos: Pos, msg: str) -> SpecError:
         return SpecError([Problem(filename, pos[0], pos[1], "", msg)])
 
-    if len(text) > MAX_FILE_BYTES:
-        raise fail((1, 1), f"file is {len(text)} bytes; task files are limited to "
-                           f"{MAX_FILE_BYTES} bytes")
+    if len(text) > MAX_FILE_BYTES or (isinstance(text, str) and len(text) * 4 > MAX_FILE_BYTES
+                                      and len(text.encode("utf-8", "replace")) > MAX_FILE_BYTES):
+        raise fail((1, 1), TOO_BIG)
     if isinstance(text, bytes):
+        if text.startswith((b"\xff\xfe", b"\xfe\xff")):
+            raise fail((1, 1), "file is UTF-16 text; save it as UTF-8")
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise fail((1, 1), f"file is not UTF-8 text (byte {exc.start}); is this a YAML "
-                               "task file?") from None
+            bad = exc.object[exc.start]
+            raise fail(_line_col(exc.object, exc.start),
+                       f"file is not UTF-8 text (byte 0x{bad:02x}); is this a YAML task file? "
+                       "Save it as UTF-8") from None
     if "\x00" in text:
-        raise fail((1, 1), "file contains NUL bytes; is this a YAML task file?")
+        raise fail(_line_col(text, text.index("\x00")),
+                   "file contains NUL bytes; is this a YAML task file?")
     try:
         docs = list(yaml.compose_all(text, Loader=yaml.SafeLoader))
     except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        pos = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        what = exc.problem or exc.context or "invalid YAML"
-        raise fail(pos, f"invalid YAML: {what}") from None
+        raise fail(*_yaml_error(exc)) from None
+    except yaml.reader.ReaderError as exc:
+        pos = _line_col(text, exc.position) if isinstance(exc.position, int) else (1, 1)
+        char = exc.character
+        code = f"U+{ord(char):04X}" if isinstance(char, str) else f"0x{char:02x}"
+        raise fail(pos, f"invalid YAML: character {code} is not allowed in YAML text") from None
     except yaml.YAMLError as exc:
-        raise fail((1, 1), f"invalid YAML: {exc}") from None
+        raise fail((1, 1), "invalid YAML: " + " ".join(str(exc).split())) from None
     except RecursionError:
-        raise fail((1, 1), "YAML nesting is too deep") from None
+        raise fail((1, 1), f"YAML nesting deeper than {MAX_DEPTH} levels") from None
     docs = [d for d in docs if d is not None]
     if not docs:
+        if text.strip():
+            raise fail((1, 1), "file holds only comments; a task file needs at least 'name', "
+                               "'robots', 'start' and 'goal'")
         raise fail((1, 1), "file is empty; a task file needs at least 'name', 'robots', "
                            "'start' and 'goal'")
     if len(docs) > 1:
@@ -160,12 +201,12 @@ def load_yaml(text: str | bytes, filename: str) -> Located:
     try:
         data = builder.build(docs[0], ())
     except _TooDeep as exc:
-        raise fail(exc.pos, "YAML nesting deeper than 64 levels") from None
+        raise fail(exc.pos, f"YAML nesting deeper than {MAX_DEPTH} levels") from None
     except _TooBig as exc:
         raise fail(exc.pos, f"YAML expands to more than {MAX_NODES} nodes (aliases "
                             "referring to aliases?); write the task out plainly") from None
     except yaml.YAMLError as exc:
-        raise fail((1, 1), f"invalid YAML: {exc}") from None
+        raise fail((1, 1), "invalid YAML: " + " ".join(str(exc).split())) from None
     if builder.problems:
         raise SpecError(builder.problems)
     builder.out.data = data
