@@ -1,0 +1,1 @@
+"""The assembled world: robot and object models and their symbolic kinematics."""

@@ -1,0 +1,82 @@
+"""Named frames whose pose depends on time (conveyors, rotating carriers).
+
+For a frame with parent P, rest pose (p0, R0), linear velocity v, and rotation at rate ω about
+the unit axis a through centre c (all in P's coordinates), the pose in P at time t (s) is
+
+    R(t) = Rot(a, ω t) R0
+    p(t) = c + Rot(a, ω t) (p0 − c) + v t,
+
+and the world pose is P's world pose at t composed with it. Rot is Rodrigues' formula. The
+expressions are CasADi, so the compiler differentiates them in t like any other constraint;
+``pose_at`` evaluates them numerically.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..spec.frame import FrameSpec
+from .transforms import rotation
+
+
+def rodrigues(axis: np.ndarray, angle: ca.SX) -> ca.SX:
+    """Rotation by ``angle`` (rad) about the unit ``axis``: I + sin θ K + (1 − cos θ) K²."""
+    k = ca.SX(np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]],
+                        [-axis[1], axis[0], 0]], dtype=float))
+    return ca.SX.eye(3) + ca.sin(angle) * k + (1 - ca.cos(angle)) * (k @ k)
+
+
+@dataclass(frozen=True)
+class FrameTree:
+    """All named frames of a task; ``world_pose(name, t)`` gives (p, R) as CasADi SX."""
+
+    specs: dict[str, FrameSpec]
+
+    @classmethod
+    def from_specs(cls, frames: list[FrameSpec]) -> FrameTree:
+        return cls({f.name: f for f in frames})
+
+    def moves(self, name: str) -> bool:
+        """Whether the frame (or any ancestor) has a motion."""
+        while name in self.specs:
+            f = self.specs[name]
+            if f.motion is not None and (f.motion.linear or f.motion.angular):
+                return True
+            name = f.parent
+        return False
+
+    def local_pose(self, f: FrameSpec, t: ca.SX) -> tuple[ca.SX, ca.SX]:
+        p0 = ca.SX(np.asarray(f.xyz, dtype=float))
+        r0 = ca.SX(rotation(f.rotation_rpy()))
+        p, r = p0, r0
+        m = f.motion
+        if m is not None and m.angular is not None:
+            axis = np.asarray(m.angular.axis, dtype=float)
+            axis = axis / np.linalg.norm(axis)
+            rot = rodrigues(axis, m.angular.rate * t)
+            c = ca.SX(np.asarray(m.angular.center, dtype=float)) if m.angular.center else p0
+            r = rot @ r0
+            p = c + rot @ (p0 - c)
+        if m is not None and m.linear is not None:
+            p = p + ca.SX(np.asarray(m.linear.velocity, dtype=float)) * t
+        return p, r
+
+    def world_pose(self, name: str, t: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """Position (3x1, m) and rotation (3x3) of frame ``name`` in the world at time t."""
+        if name == "world":
+            return ca.SX.zeros(3), ca.SX.eye(3)
+        f = self.specs[name]
+        p, r = self.local_pose(f, t)
+        pp, rp = self.world_pose(f.parent, t)
+        return pp + rp @ p, rp @ r
+
+    def pose_at(self, name: str, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Numeric world pose at time t (s)."""
+        ts = ca.SX.sym("t")
+        p, r = self.world_pose(name, ts)
+        fn = ca.Function("pose", [ts], [p, r])
+        pv, rv = fn(t)
+        return np.asarray(pv).reshape(3), np.asarray(rv)
