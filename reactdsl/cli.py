@@ -42,6 +42,20 @@ def _root(
     """reactdsl: a task DSL and compiler for reactive robot manipulation."""
 
 
+MAX_PROBLEMS = 50
+"""Problems printed per file; a garbage file would otherwise print thousands."""
+
+
+def report(exc: SpecError) -> None:
+    """Print a file's problems, one ``file:line:col: field: message`` line each."""
+    for p in exc.problems[:MAX_PROBLEMS]:
+        err.print(p.format(), markup=False, emoji=False, soft_wrap=True)
+    hidden = len(exc.problems) - MAX_PROBLEMS
+    if hidden > 0:
+        err.print(f"... and {hidden} more problem(s) in {exc.problems[0].file}", markup=False,
+                  soft_wrap=True)
+
+
 @app.command()
 def validate(
     files: Annotated[list[Path], typer.Argument(help="Task files (YAML).", show_default=False)],
@@ -56,8 +70,7 @@ def validate(
             load_task(f)
         except SpecError as exc:
             bad += 1
-            for p in exc.problems:
-                err.print(p.format(), markup=False, emoji=False, soft_wrap=True)
+            report(exc)
             continue
         if not quiet:
             out.print(f"{f}: ok", markup=False)
@@ -74,8 +87,7 @@ def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> Non
     try:
         task = load_task(file)
     except SpecError as exc:
-        for p in exc.problems:
-            err.print(p.format(), markup=False, emoji=False, soft_wrap=True)
+        report(exc)
         raise typer.Exit(EXIT_INVALID) from None
     s = summarize(task, file.resolve().parent)
     table = Table(title=f"task '{s.name}' ({file})", title_justify="left")

@@ -43,6 +43,7 @@ class Checker:
         self.dir = task_dir
         self.n = Names()
         self.issues: list[Issue] = []
+        self.moving: set[str] = set()
 
     def add(self, path: PathT, msg: str) -> None:
         self.issues.append((path, msg))
@@ -151,6 +152,14 @@ class Checker:
                 reported.update(chain)
                 loop = " -> ".join([*chain, f.name])
                 self.add(("frames", i, "parent"), f"frame parents form a cycle: {loop}")
+        for f in self.t.frames:
+            chain, cur = set(), f
+            while cur is not None and cur.name not in chain:
+                chain.add(cur.name)
+                if cur.motion is not None and (cur.motion.linear or cur.motion.angular):
+                    self.moving.add(f.name)
+                    break
+                cur = next((g for g in self.t.frames if g.name == cur.parent), None)
 
     # objects -------------------------------------------------------------------------
     def objects(self) -> None:
@@ -159,6 +168,10 @@ class Checker:
             self._unique(o.handles, (*p, "handles"), "handle")
             self._meshes(o.geometry, (*p, "geometry"))
             self._frame_parent(o.joint.parent, (*p, "joint", "parent"))
+            if o.joint.parent in self.moving:
+                self.add((*p, "joint", "parent"), f"frame '{o.joint.parent}' moves; attach the "
+                         "object to a static frame and ride the moving one with a 'surface' "
+                         "placement")
             dof = o.joint.dof
             if dof > 0 and not o.placements:
                 self.add((*p, "placements"),
@@ -168,6 +181,8 @@ class Checker:
                 self.add((*p, "placements"), "a fixed object cannot have placements")
             for name, pl in o.placements.items():
                 pp: PathT = (*p, "placements", name)
+                for k, ref in enumerate(pl.support):
+                    self.body(ref, (*pp, "support", k))
                 if name == HELD:
                     self.add(pp, f"'{HELD}' is reserved for 'any grasp'; rename the placement")
                 if pl.kind == "q":
@@ -191,6 +206,8 @@ class Checker:
         labels: set[str] = set()
         for i, g in enumerate(self.t.grasps):
             p: PathT = ("grasps", i)
+            for k, ref in enumerate(g.contacts):
+                self.body(ref, (*p, "contacts", k))
             robot, grip = g.gripper.split("/", 1)
             if robot not in self.n.robots:
                 self.add((*p, "gripper"), f"unknown robot '{robot}'"
@@ -280,6 +297,40 @@ class Checker:
         owners = set(self.n.robots) | (set() if joint else set(self.n.objects))
         self.add(path, f"unknown robot or object '{head}'" + did_you_mean(head, owners))
 
+    def body(self, ref: str, path: PathT, *, robots: bool = True) -> None:
+        """Check a collision body: a robot (all links), 'robot/link', an object, an obstacle."""
+        head, _, tail = ref.partition("/")
+        if tail and head in self.n.robots:
+            info = self.n.urdf.get(head)
+            if info is not None and tail not in info.links:
+                self.add(path, f"robot '{head}' has no link '{tail}'"
+                         + did_you_mean(tail, info.links))
+            return
+        bodies = set(self.n.objects) | self.n.obstacles | (set(self.n.robots) if robots else set())
+        if tail or ref not in bodies:
+            what = "a robot, 'robot/link', an object or an obstacle" if robots else \
+                "'robot/link', an object or an obstacle"
+            self.add(path, f"'{ref}' is not a collision body ({what})"
+                     + did_you_mean(ref, bodies))
+
+    def coordinates(self) -> list[str]:
+        """Names of the entries of q, as the world assembles them."""
+        out: list[str] = []
+        for r in self.t.robots:
+            if r.base.joint == "planar":
+                out += [f"{r.name}/base_{a}" for a in ("x", "y", "yaw")]
+            info = self.n.urdf.get(r.name)
+            if info is not None:
+                active = r.joints.active
+                out += [f"{r.name}/{j}" for j in info.movable_joints
+                        if (active is None or j in active) and j not in r.joints.locked]
+        for o in self.t.objects:
+            if o.joint.type == "free":
+                out += [f"{o.name}/{a}" for a in ("x", "y", "z", "roll", "pitch", "yaw")]
+            elif o.joint.dof == 1:
+                out.append(o.name)
+        return out
+
     def body_refs(self, body, path: PathT) -> None:
         kind = body.kind
         c = body.body
@@ -340,12 +391,16 @@ class Checker:
         for key in ("exclude", "include"):
             for i, pair in enumerate(getattr(self.t.collision, key)):
                 for k, ref in enumerate(pair):
-                    self.ref(ref, ("collision", key, i, k), whole_robot=True)
+                    self.body(ref, ("collision", key, i, k))
 
     def start_goal(self) -> None:
         self.mode_map(self.t.start.mode, ("start", "mode"), held=False, complete=True)
+        coords = self.coordinates()
+        robots_ok = all(r.name in self.n.urdf for r in self.t.robots)
         for key in self.t.start.q:
-            self.ref(key, ("start", "q", key), joint=True)
+            if robots_ok and key not in coords:
+                self.add(("start", "q", key), f"'{key}' is not a coordinate of q"
+                         + did_you_mean(key, coords))
         self.mode_map(self.t.goal.mode, ("goal", "mode"), held=True, complete=False)
         for i, body in enumerate(self.t.goal.region):
             self.body_refs(body, ("goal", "region", i))

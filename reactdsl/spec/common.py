@@ -78,7 +78,7 @@ Float = Annotated[float, Field(allow_inf_nan=False)]
 class Strict(BaseModel):
     """Base of every DSL model: unknown keys are errors, never silently ignored."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, strict=True)
 
 
 class PoseFields(Strict):

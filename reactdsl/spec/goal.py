@@ -10,8 +10,10 @@ from .constraints import ConstraintBody
 
 class Start(Strict):
     """The start mode gives every movable object a state (placement or grasp name). ``q`` pins
-    coordinates ('robot/joint' or 'object') of the nominal start; random starts for training
-    and evaluation are drawn in this mode."""
+    coordinates of the nominal start: 'robot/joint', 'robot/base_x' (``base_y``,
+    ``base_yaw``) of a planar base, 'object' for a one-DoF object or 'object/x' (``y``,
+    ``z``, ``roll``, ``pitch``, ``yaw``) for a free one. Random starts for training and
+    evaluation are drawn in this mode."""
 
     mode: dict[Name, Name]
     q: dict[str, Float] = Field(default_factory=dict)

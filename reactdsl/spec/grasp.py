@@ -11,7 +11,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from .common import Name, PoseFields
+from .common import Name, PoseFields, Ref
 
 
 class Grasp(PoseFields):
@@ -21,6 +21,9 @@ class Grasp(PoseFields):
     gripper: str = Field(pattern=r"^[^/]+/[^/]+$", description="'robot/gripper'.")
     handle: str = Field(pattern=r"^[^/]+/[^/]+$", description="'object/handle'.")
     free_axis: Literal["x", "y", "z"] | None = None
+    contacts: list[Ref] = Field(default_factory=list, description=(
+        "Robot links ('robot/link') touching the object while it is held this way: no "
+        "collision rows between them and the object in modes with this grasp."))
 
     @property
     def object(self) -> str:

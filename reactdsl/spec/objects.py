@@ -1,8 +1,10 @@
 """Objects: unactuated bodies that only constraints move (placements and grasps).
 
 An object's degrees of freedom in ``q``: ``revolute`` and ``prismatic`` one (rad or m along
-``axis``), ``free`` six (position x, y, z in m, then roll, pitch, yaw in rad, relative to the
-parent frame), ``fixed`` none.
+``axis``), ``free`` six (x, y, z in m, then yaw, pitch, roll in rad, of the object in the
+joint frame — the parent frame moved by the inline pose — with R = Rz(yaw) Ry(pitch)
+Rx(roll)), ``fixed`` none. The parent must be a static frame: objects ride moving frames
+through surface placements.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from .common import Axis, Float, Name, PoseFields, PositiveFloat, Range, Strict
+from .common import Axis, Float, Name, PoseFields, PositiveFloat, Range, Ref, Strict
 from .geometry import Geometry
 
 DOF = {"free": 6, "revolute": 1, "prismatic": 1, "fixed": 0}
@@ -24,7 +26,9 @@ class ObjectJoint(PoseFields):
     parent: str = Field(default="world", description="'world' or a frame name.")
     axis: Axis | None = Field(default=None, description="Revolute/prismatic axis (joint frame).")
     limits: Range | None = Field(default=None, description="Position limits (rad or m).")
-    velocity: PositiveFloat | None = Field(default=None, description="Velocity limit.")
+    velocity: PositiveFloat = Field(default=2.0, description="Velocity bound (rad/s or m/s).")
+    acceleration: PositiveFloat = Field(default=10.0,
+                                        description="Acceleration bound (rad/s² or m/s²).")
 
     @model_validator(mode="after")
     def _axis_matches_type(self) -> ObjectJoint:
@@ -75,6 +79,9 @@ class Placement(Strict):
     surface: str | None = Field(default=None, description="A frame name or 'world'.")
     region: SurfaceRegion = Field(default_factory=SurfaceRegion)
     offset: PoseFields = Field(default_factory=PoseFields, description="Object in surface frame.")
+    support: list[Ref] = Field(default_factory=list, description=(
+        "Bodies the object touches while placed (obstacles, 'robot/link', objects): no "
+        "collision rows between them and the object in modes with this placement."))
 
     @model_validator(mode="after")
     def _exactly_one(self) -> Placement:

@@ -27,6 +27,14 @@ class JointLimits(Strict):
     acceleration: PositiveFloat | None = None
 
 
+class DefaultJointLimits(JointLimits):
+    """Limits applied to every joint of the robot before ``overrides``. URDFs carry no
+    acceleration limit, hence the default of 4 rad/s² (or m/s²); a velocity missing here and
+    in the URDF is 1 rad/s (or m/s)."""
+
+    acceleration: PositiveFloat = 4.0
+
+
 class Joints(Strict):
     """Which URDF joints are part of ``q`` and their limits.
 
@@ -37,9 +45,7 @@ class Joints(Strict):
 
     active: list[str] | None = Field(default=None, description="Joints kept in q.")
     locked: dict[str, Float] = Field(default_factory=dict, description="Joint -> fixed value.")
-    limits: JointLimits = Field(
-        default_factory=lambda: JointLimits(velocity=None, acceleration=4.0)
-    )
+    limits: DefaultJointLimits = Field(default_factory=lambda: DefaultJointLimits())
     overrides: dict[str, JointLimits] = Field(default_factory=dict)
 
 

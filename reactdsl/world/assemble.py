@@ -171,7 +171,7 @@ class _Builder:
     def obj(self, o: ObjectSpec) -> None:
         j = o.joint
         placement = _static_pose(self.frames, j.parent, f"object '{o.name}'") * se3(j)
-        acc = 10.0
+        acc = j.acceleration
         if j.type == "fixed":
             parent = 0
             body = placement
@@ -181,7 +181,7 @@ class _Builder:
                 kind = "revolute" if axis in ("roll", "pitch", "yaw") else "prismatic"
                 parent = self.joint(parent, jm(), placement if k == 0 else pin.SE3.Identity(),
                                     Coordinate(f"{o.name}/{axis}", "object", o.name, kind,
-                                               -math.inf, math.inf, j.velocity or 2.0, acc))
+                                               -math.inf, math.inf, j.velocity, acc))
             body = pin.SE3.Identity()
         else:
             axis = np.asarray(j.axis, dtype=float)
@@ -190,7 +190,7 @@ class _Builder:
                   else pin.JointModelPrismaticUnaligned(axis))
             lo, hi = j.limits if j.limits is not None else (-math.inf, math.inf)
             parent = self.joint(0, jm, placement, Coordinate(
-                o.name, "object", o.name, j.type, lo, hi, j.velocity or 2.0, acc))
+                o.name, "object", o.name, j.type, lo, hi, j.velocity, acc))
             body = pin.SE3.Identity()
         fid = _add_frame(self.model, o.name, parent, body)
         for h in o.handles:

@@ -106,8 +106,8 @@ def limits_of(robot: Robot, model: pin.Model, joint: str, continuous: bool
             acceleration = lim.acceleration
     if not math.isfinite(velocity):
         velocity = 1.0
-    if not math.isfinite(acceleration):
-        acceleration = 4.0
+    if not math.isfinite(acceleration):  # unreachable: DefaultJointLimits sets it
+        acceleration = robot.joints.limits.acceleration
     return lower, upper, velocity, acceleration
 
 
