@@ -1,0 +1,106 @@
+"""Which bodies keep ``distance ≥ margin`` in which mode (DESIGN §2, collision avoidance).
+
+Bodies are robot links ('robot/link'), objects and obstacles (anything with geometry).
+Checked pairs: links of different robots, links × objects, links × obstacles, objects ×
+objects, objects × obstacles; a robot's own links only with ``collision.self_collision``
+(never adjacent links). ``collision.exclude`` removes pairs and ``collision.include`` adds
+them in every mode. Per mode, pairs in contact are dropped: a held object and its gripper's
+link plus the grasp's ``contacts``; a placed object and its placement's ``support``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+from ..world.assemble import World
+from .modes import Mode
+
+Pair = tuple[str, str]
+
+
+def _pair(a: str, b: str) -> Pair:
+    return (a, b) if a < b else (b, a)
+
+
+@dataclass
+class CollisionPlan:
+    bodies: dict[str, str]
+    """Body name -> kind: 'link:<robot>', 'object' or 'obstacle'."""
+    base: set[Pair]
+    """Pairs checked in every mode before contact exclusions."""
+
+    def expand(self, ref: str) -> set[str]:
+        """Bodies a DSL collision reference names (a robot means all its links)."""
+        if ref in self.bodies:
+            return {ref}
+        return {b for b, k in self.bodies.items() if k == f"link:{ref}"}
+
+    def pairs(self, world: World, mode: Mode) -> list[Pair]:
+        drop: set[Pair] = set()
+        objects = {o.name: o for o in world.task.objects}
+        grasps = {g.label: g for g in world.task.grasps}
+        for obj, state in mode.states:
+            if isinstance(state, frozenset):
+                for label in state:
+                    g = grasps[label]
+                    robot = g.gripper.split("/", 1)[0]
+                    joint = world.model.frames[world.frame_id(g.gripper)].parentJoint
+                    # the links on the gripper's joint carry the fingers that touch the object
+                    touching = {b for b, kind in self.bodies.items() if kind == f"link:{robot}"
+                                and world.model.frames[world.frame_id(b)].parentJoint == joint}
+                    for ref in g.contacts:
+                        touching |= self.expand(ref)
+                    drop |= {_pair(obj, b) for b in touching}
+            else:
+                for ref in objects[obj].placements[state].support:
+                    drop |= {_pair(obj, b) for b in self.expand(ref)}
+        return sorted(self.base - drop)
+
+
+def plan(world: World) -> CollisionPlan:
+    """The mode-independent part of the collision pairs."""
+    bodies: dict[str, str] = {}
+    robots = {r.name for r in world.task.robots}
+    objects = {o.name for o in world.task.objects}
+    for body in world.geometry_owner.values():
+        head = body.split("/", 1)[0]
+        if body in objects:
+            bodies[body] = "object"
+        elif "/" in body and head in robots:
+            bodies[body] = f"link:{head}"
+        else:
+            bodies[body] = "obstacle"
+    cplan = CollisionPlan(bodies, set())
+    adjacent = _adjacent_links(world)
+    spec = world.task.collision
+    for a, b in itertools.combinations(sorted(bodies), 2):
+        ka, kb = bodies[a], bodies[b]
+        if ka == kb == "obstacle":
+            continue
+        if ka == kb and ka.startswith("link:"):
+            if not spec.self_collision or _pair(a, b) in adjacent:
+                continue
+        cplan.base.add(_pair(a, b))
+    for refs in spec.exclude:
+        cplan.base -= {_pair(x, y) for x in cplan.expand(refs[0]) for y in cplan.expand(refs[1])
+                       if x != y}
+    for refs in spec.include:
+        cplan.base |= {_pair(x, y) for x in cplan.expand(refs[0]) for y in cplan.expand(refs[1])
+                       if x != y}
+    return cplan
+
+
+def _adjacent_links(world: World) -> set[Pair]:
+    """Links on the same joint or on a joint and its parent joint."""
+    model = world.model
+    link_joint = {}
+    for body, _ in ((b, None) for b in set(world.geometry_owner.values())):
+        if model.existFrame(body):
+            link_joint[body] = model.frames[model.getFrameId(body)].parentJoint
+    out = set()
+    for a, b in itertools.combinations(sorted(link_joint), 2):
+        ja, jb = link_joint[a], link_joint[b]
+        if ja == jb or model.parents[ja] == jb or model.parents[jb] == ja:
+            out.add(_pair(a, b))
+    return out

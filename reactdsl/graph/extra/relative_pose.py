@@ -1,0 +1,19 @@
+"""``relative_pose``: the frame sits at the inline pose T in ``relative_to``: position
+``R_refᵀ (p_f − p_ref) − p_T = 0`` (m) and rotation ``½ vee(E − Eᵀ) = 0``, E = R_Tᵀ R_refᵀ R_f."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ...spec.constraints import RelativePoseConstraint
+from ...world.transforms import se3
+from ..constraint import Constraint
+from ..rotations import relative, vee_error
+from ..symbols import SymbolicWorld
+
+
+def relative_pose(sw: SymbolicWorld, c: RelativePoseConstraint, name: str) -> list[Constraint]:
+    p, r = relative(*sw.pose(c.relative_to), *sw.pose(c.frame))
+    m = se3(c)
+    expr = ca.vertcat(p - sw.constant(m.translation), vee_error(sw.constant(m.rotation).T @ r))
+    return [Constraint(name, expr, True, source="constraint:relative_pose")]

@@ -1,0 +1,144 @@
+"""Modes σ of the dynamic constraint graph and the transitions between them (paper §III).
+
+A mode gives every movable object a state: one placement, or a set of grasps (two for a
+handover). Modes are the product of object states, filtered by the rules: a gripper holds at
+most one object, an object at most ``max_grasps`` grippers (each grasp of a mode uses a
+distinct gripper), at most ``rules.max_held`` objects are held at once.
+
+Transitions join modes that differ in one object's state by one physical event: picking
+(placement → a single grasp), placing (a single grasp → placement), or a regrasp step of a
+handover (a grasp set gains or loses exactly one grasp). Placement → placement and a swap of
+one grasp for another are not single events, so they are no edges.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import deque
+from dataclasses import dataclass, field
+
+from ..spec.grasp import Grasp
+from ..spec.task import TaskSpec
+
+HELD = "held"
+
+State = str | frozenset[str]
+"""A placement name, or the frozenset of grasp labels holding the object."""
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One mode: ``states[object]`` is a placement name or a frozenset of grasp labels."""
+
+    index: int
+    states: tuple[tuple[str, State], ...]
+
+    def state(self, obj: str) -> State:
+        return dict(self.states)[obj]
+
+    def held(self) -> list[str]:
+        return [o for o, s in self.states if isinstance(s, frozenset)]
+
+    def grasps(self) -> list[str]:
+        return sorted(g for _, s in self.states if isinstance(s, frozenset) for g in s)
+
+    @property
+    def label(self) -> str:
+        """``lever=open, cube={left_top+right_side}``: a human-readable name."""
+        parts = []
+        for obj, s in self.states:
+            parts.append(f"{obj}={'+'.join(sorted(s))}" if isinstance(s, frozenset)
+                         else f"{obj}={s}")
+        return ", ".join(parts) or "(no objects)"
+
+    def matches(self, condition: dict[str, str]) -> bool:
+        """Whether every ``object -> state`` of a DSL condition holds in this mode: a
+        placement name, a grasp label (held by, possibly with others), or ``held``."""
+        for obj, want in condition.items():
+            s = self.state(obj)
+            if isinstance(s, frozenset):
+                if want != HELD and want not in s:
+                    return False
+            elif s != want:
+                return False
+        return True
+
+
+@dataclass
+class ModeGraph:
+    """All modes, the transitions (index pairs, i < j) and start/goal modes."""
+
+    modes: list[Mode]
+    transitions: list[tuple[int, int]]
+    start: int
+    goal: list[int]
+    objects: list[str] = field(default_factory=list)
+
+    def neighbours(self, i: int) -> list[int]:
+        return sorted({b for a, b in self.transitions if a == i}
+                      | {a for a, b in self.transitions if b == i})
+
+    def distances_from(self, i: int) -> dict[int, int]:
+        """Number of transitions from mode i to each reachable mode (breadth-first)."""
+        dist = {i: 0}
+        todo = deque([i])
+        while todo:
+            a = todo.popleft()
+            for b in self.neighbours(a):
+                if b not in dist:
+                    dist[b] = dist[a] + 1
+                    todo.append(b)
+        return dist
+
+    def find(self, condition: dict[str, str]) -> list[int]:
+        return [m.index for m in self.modes if m.matches(condition)]
+
+
+def _grasp_sets(grasps: list[Grasp], max_grasps: int) -> list[frozenset[str]]:
+    out = []
+    for k in range(1, max_grasps + 1):
+        for combo in itertools.combinations(grasps, k):
+            if len({g.gripper for g in combo}) == k:
+                out.append(frozenset(g.label for g in combo))
+    return out
+
+
+def _is_event(a: State, b: State) -> bool:
+    if isinstance(a, frozenset) and isinstance(b, frozenset):
+        return len(a ^ b) == 1
+    if isinstance(a, frozenset) != isinstance(b, frozenset):
+        grasps = a if isinstance(a, frozenset) else b
+        return len(grasps) == 1
+    return False
+
+
+def expand(task: TaskSpec) -> ModeGraph:
+    """Expand the task's object states and rules into the mode graph."""
+    gripper_of = {g.label: g.gripper for g in task.grasps}
+    objects = [o for o in task.objects if o.joint.dof > 0]
+    choices: list[list[State]] = []
+    for o in objects:
+        mine = [g for g in task.grasps if g.object == o.name]
+        choices.append([*o.placements, *_grasp_sets(mine, o.max_grasps)])
+    modes: list[Mode] = []
+    for combo in itertools.product(*choices):
+        held = [s for s in combo if isinstance(s, frozenset)]
+        if task.rules.max_held is not None and len(held) > task.rules.max_held:
+            continue
+        grippers = [gripper_of[g] for s in held for g in s]
+        if len(grippers) != len(set(grippers)):
+            continue
+        modes.append(Mode(len(modes), tuple(zip((o.name for o in objects), combo,
+                                                strict=True))))
+    transitions = []
+    for a, b in itertools.combinations(modes, 2):
+        diff = [(sa, sb) for (_, sa), (_, sb) in zip(a.states, b.states, strict=True)
+                if sa != sb]
+        if len(diff) == 1 and _is_event(*diff[0]):
+            transitions.append((a.index, b.index))
+    start_cond = task.start.mode
+    start = next((m.index for m in modes if all(
+        (m.state(o) == s) if not isinstance(m.state(o), frozenset)
+        else (m.state(o) == frozenset({s})) for o, s in start_cond.items())), -1)
+    goal = [m.index for m in modes if m.matches(task.goal.mode)]
+    return ModeGraph(modes, transitions, start, goal, [o.name for o in objects])
