@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Annotated
 
@@ -13,6 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from . import __version__
+from .files import atomic_write_text
 from .spec import SpecError, load_task
 
 app = typer.Typer(
@@ -22,8 +21,8 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-out = Console(highlight=False)
-err = Console(stderr=True, highlight=False)
+out = Console(highlight=False, soft_wrap=True)
+err = Console(stderr=True, highlight=False, soft_wrap=True)
 
 EXIT_INVALID = 2
 
@@ -84,11 +83,7 @@ def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> Non
     """Validate a task file and show what it declares: robots, joints kept, DoF of q."""
     from .spec.summary import summarize
 
-    try:
-        task = load_task(file)
-    except SpecError as exc:
-        report(exc)
-        raise typer.Exit(EXIT_INVALID) from None
+    task = _load_or_exit(file)
     s = summarize(task, file.resolve().parent)
     table = Table(title=f"task '{s.name}' ({file})", title_justify="left")
     for col in ("part", "what", "DoF"):
@@ -101,6 +96,74 @@ def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> Non
     table.add_row("total", f"{s.placements} placements, {s.grasps} grasps, "
                   f"{s.constraints} extra constraints, {s.loops} loop closures", str(s.dof))
     out.print(table)
+
+
+@app.command(name="compile")
+def compile_(
+    file: Annotated[Path, typer.Argument(help="Task file (YAML).")],
+    output: Annotated[Path | None, typer.Option(
+        "--output", "-o", help="Folder for the library, graph.json and manifest.json "
+        "[default: build/<task name>].")] = None,
+    flag: Annotated[list[str] | None, typer.Option(
+        "--flag", help="C compiler flag (repeatable) [default: -O1].")] = None,
+) -> None:
+    """Compile a task: modes, constraints and their derivatives as a C shared library."""
+    from .codegen import CodegenError
+    from .compiler import compile_task
+    from .graph.checks import CompileError
+
+    try:
+        with err.status("compiling", spinner="dots") as status:
+            done = compile_task(file, output, flags=flag or None,
+                                progress=lambda msg: status.update(f"{file}: {msg}"))
+    except SpecError as exc:
+        report(exc)
+        raise typer.Exit(EXIT_INVALID) from None
+    except (CompileError, CodegenError) as exc:
+        err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INVALID) from None
+    lib = done.library
+    rows = sum(c.rows for c in done.constraints.constraints.values() if not c.bounds)
+    total = sum(done.timings_s.values())
+    how = "from the cache" if lib.from_cache else "compiled"
+    out.print(f"{file}: {len(done.graph.modes)} modes, {len(done.graph.transitions)} "
+              f"transitions, q has {done.world.nq} coordinates, {len(done.constraints.constraints)}"
+              f" constraints ({rows} rows), {len(lib.functions)} functions {how} in "
+              f"{total:.2f} s -> {done.folder}", markup=False, soft_wrap=True)
+
+
+@app.command()
+def graph(
+    file: Annotated[Path, typer.Argument(help="Task file (YAML).")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="Picture to write: .svg, .png "
+                                         "or .dot.")] = Path("graph.svg"),
+) -> None:
+    """Draw the mode graph the compiler derives (start and goal marked)."""
+    from .graph.checks import CompileError, check_graph
+    from .graph.modes import expand
+    from .viz.modegraph import SUPPORTED, render
+
+    if output.suffix.lower() not in SUPPORTED:
+        err.print(f"--output: cannot write '{output.suffix or output.name}'; use one of "
+                  f"{', '.join(SUPPORTED)}", markup=False)
+        raise typer.Exit(EXIT_INVALID)
+    task = _load_or_exit(file)
+    g = expand(task)
+    render(g, output, f"{task.name}: {len(g.modes)} modes, {len(g.transitions)} transitions")
+    out.print(f"wrote {output} ({len(g.modes)} modes, {len(g.transitions)} transitions, "
+              f"start mode {g.start}, {len(g.goal)} goal mode(s))", markup=False)
+    try:
+        check_graph(g)
+    except CompileError as exc:
+        err.print(f"{file}: warning: {exc}", markup=False, soft_wrap=True)
+
+
+def _load_or_exit(file: Path):
+    try:
+        return load_task(file)
+    except SpecError as exc:
+        report(exc)
+        raise typer.Exit(EXIT_INVALID) from None
 
 
 @app.command()
@@ -122,24 +185,8 @@ def schema(
             raise typer.Exit(1)
         out.print(f"{output}: up to date", markup=False)
         return
-    atomic_write(output, text)
+    atomic_write_text(output, text)
     out.print(f"wrote {output}", markup=False)
-
-
-def atomic_write(path: Path, text: str) -> None:
-    """Write via a temporary file in the same folder and rename, so readers never see half."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def main() -> None:

@@ -18,11 +18,10 @@ same picture.
 
 from __future__ import annotations
 
-import os
-import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
+from ..files import atomic_write
 from ..graph.modes import Mode, ModeGraph, State
 
 SUPPORTED = (".dot", ".png", ".svg")
@@ -355,24 +354,6 @@ def _figure(graph: ModeGraph, title: str):  # -> matplotlib.figure.Figure
     return fig
 
 
-def _atomic_write(path: Path, write: Callable[[object], None], binary: bool) -> None:
-    """Call ``write(file)`` on a temporary file next to ``path``, then move it into place."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        # mkstemp creates 0600; give the file the mode of the one it replaces, or 0644
-        os.chmod(tmp, path.stat().st_mode & 0o7777 if path.exists() else 0o644)
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else
-                                                        {"encoding": "utf-8"})) as f:
-            write(f)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
 def render(graph: ModeGraph, path: Path, title: str) -> None:
     """Write the mode graph to ``path``; its suffix picks the format: ``.dot`` (the text of
     :func:`to_dot`), ``.svg`` or ``.png`` (drawn with matplotlib). The file is written
@@ -386,7 +367,7 @@ def render(graph: ModeGraph, path: Path, title: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".dot":
         text = to_dot(graph, title)
-        _atomic_write(path, lambda f: f.write(text), binary=False)
+        atomic_write(path, lambda f: f.write(text))
         return
     import matplotlib
 
@@ -397,5 +378,5 @@ def render(graph: ModeGraph, path: Path, title: str) -> None:
         fig = _figure(graph, title)
         fmt = suffix[1:]
         meta = {"Date": None} if fmt == "svg" else {"Software": None}
-        _atomic_write(path, lambda f: fig.savefig(f, format=fmt, dpi=120, metadata=meta,
+        atomic_write(path, lambda f: fig.savefig(f, format=fmt, dpi=120, metadata=meta,
                                                   facecolor="white"), binary=True)

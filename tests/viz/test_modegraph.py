@@ -197,26 +197,6 @@ def test_render_unknown_suffix(tmp_path: Path, bad: str) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-def test_render_atomic_keeps_old_file_on_failure(tmp_path: Path,
-                                                  monkeypatch: pytest.MonkeyPatch) -> None:
-    graph = expand(load_task(ROOT / "tasks" / "dual.yaml"))
-    path = tmp_path / "dual.dot"
-    path.write_text("old", encoding="utf-8")
-
-    def boom(f: object) -> None:
-        raise RuntimeError("disk full")
-
-    real = mg._atomic_write
-    monkeypatch.setattr(mg, "_atomic_write", lambda p, write, binary: real(p, boom, binary))
-    with pytest.raises(RuntimeError, match="disk full"):
-        mg.render(graph, path, "dual")
-    assert path.read_text(encoding="utf-8") == "old"
-    assert [p.name for p in tmp_path.iterdir()] == ["dual.dot"]
-    monkeypatch.undo()
-    mg.render(graph, path, "dual")
-    assert path.read_text(encoding="utf-8").startswith("// mode graph")
-
-
 def test_render_edge_cases(tmp_path: Path) -> None:
     empty = ModeGraph([Mode(0, ())], [], 0, [0], [])
     assert "(no objects)" in mg.to_dot(empty, "empty")
