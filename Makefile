@@ -19,6 +19,8 @@ install: $(BIN)/.installed
 demo: install
 	$(BIN)/reactdsl validate tasks/*.yaml
 	$(BIN)/reactdsl info $(TASK)
+	$(BIN)/reactdsl compile $(TASK)
+	$(BIN)/reactdsl graph $(TASK) -o build/$(basename $(notdir $(TASK)))/graph.png
 
 test: install
 	$(BIN)/python -m pytest -q

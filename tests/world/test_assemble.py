@@ -111,3 +111,22 @@ def test_benchmark_worlds(name: str) -> None:
     for g in task.grasps:
         w.frame_id(g.gripper)
         w.frame_id(g.handle)
+
+
+@pytest.mark.parametrize("name", ["lever", "dual", "delta", "pr2"])
+def test_symbolic_kinematics_of_task_worlds_match_pinocchio(name: str) -> None:
+    """Every frame of every task's world (the delta URDF and objects included), to 1e-9."""
+    from reactdsl.world.kinematics import SymbolicKinematics
+
+    w = assemble(load_task(TASKS / f"{name}.yaml"), TASKS)
+    kin = SymbolicKinematics(w.model)
+    fk = kin.casadi_function()
+    data = w.model.createData()
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        q = w.neutral() + rng.uniform(-1.0, 1.0, w.nq)
+        pin.framesForwardKinematics(w.model, data, q)
+        p, r = (np.asarray(x) for x in fk(q))
+        for k, of in enumerate(data.oMf):
+            np.testing.assert_allclose(p[:, k], of.translation, atol=1e-9)
+            np.testing.assert_allclose(r[:, 3 * k:3 * k + 3], of.rotation, atol=1e-9)
