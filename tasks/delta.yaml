@@ -48,34 +48,34 @@ objects:
     handles:
       - {name: top, xyz: [0, 0, 0.03], rpy: [3.14159265, 0, 0]}   # top face, z into the box
     placements:
-      on_carrier: {surface: carrier1, offset: {xyz: [0, 0, 0.03]},
+      on_carrier: {surface: carrier1, support: [carrier1_disc], offset: {xyz: [0, 0, 0.03]},
                    region: {x: [0.05, 0.06], y: [-0.01, 0.01]}}
-      on_belt: {surface: belt, offset: {xyz: [0, 0, 0.03]}, region: {y: [-0.06, 0.06]}}
+      on_belt: {surface: belt, support: [conveyor], offset: {xyz: [0, 0, 0.03]}, region: {y: [-0.06, 0.06]}}
   - name: box2
     joint: {type: free}
     geometry: [{box: [0.07, 0.05, 0.06]}]
     handles:
       - {name: top, xyz: [0, 0, 0.03], rpy: [3.14159265, 0, 0]}
     placements:
-      on_carrier: {surface: carrier2, offset: {xyz: [0, 0, 0.03]},
+      on_carrier: {surface: carrier2, support: [carrier2_disc], offset: {xyz: [0, 0, 0.03]},
                    region: {x: [0.05, 0.06], y: [-0.01, 0.01]}}
-      on_belt: {surface: belt, offset: {xyz: [0, 0, 0.03]}, region: {y: [-0.06, 0.06]}}
+      on_belt: {surface: belt, support: [conveyor], offset: {xyz: [0, 0, 0.03]}, region: {y: [-0.06, 0.06]}}
   - name: box3
     joint: {type: free}
     geometry: [{box: [0.07, 0.05, 0.06]}]
     handles:
       - {name: top, xyz: [0, 0, 0.03], rpy: [3.14159265, 0, 0]}
     placements:
-      on_carrier: {surface: carrier3, offset: {xyz: [0, 0, 0.03]},
+      on_carrier: {surface: carrier3, support: [carrier3_disc], offset: {xyz: [0, 0, 0.03]},
                    region: {x: [0.05, 0.06], y: [-0.01, 0.01]}}
-      on_belt: {surface: belt, offset: {xyz: [0, 0, 0.03]}, region: {y: [-0.06, 0.06]}}
+      on_belt: {surface: belt, support: [conveyor], offset: {xyz: [0, 0, 0.03]}, region: {y: [-0.06, 0.06]}}
 
 grasps:
   # The cup face on the box top, centred; both z axes point down. The tool axis (tool_rot,
   # continuous) matches the box's yaw, so the grasp is rigid.
-  - {name: suck1, gripper: delta/cup, handle: box1/top}
-  - {name: suck2, gripper: delta/cup, handle: box2/top}
-  - {name: suck3, gripper: delta/cup, handle: box3/top}
+  - {name: suck1, gripper: delta/cup, handle: box1/top, contacts: [delta/tool]}
+  - {name: suck2, gripper: delta/cup, handle: box2/top, contacts: [delta/tool]}
+  - {name: suck3, gripper: delta/cup, handle: box3/top, contacts: [delta/tool]}
 
 loops:
   # Close legs 2 and 3 on the platform (leg 1 carries the platform in the URDF tree).
@@ -108,18 +108,8 @@ obstacles:
 
 collision:
   margin: 0.01
-  # Pairs that touch by design: the cup on a box it holds, boxes on their supports.
-  # (Excluded in every mode: the DSL has no per-mode exclusion for support contacts.)
-  exclude:
-    - [box1, delta/tool]
-    - [box2, delta/tool]
-    - [box3, delta/tool]
-    - [box1, carrier1_disc]
-    - [box2, carrier2_disc]
-    - [box3, carrier3_disc]
-    - [box1, conveyor]
-    - [box2, conveyor]
-    - [box3, conveyor]
+  # Contacts are declared where they happen: the cup in each grasp's `contacts`, the
+  # carriers and the conveyor in each placement's `support`.
 
 rules: {max_held: 1}   # 2^3 + 3 * 2^2 = 20 modes
 

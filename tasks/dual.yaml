@@ -53,19 +53,21 @@ objects:
       - {name: side, xyz: [0.03, 0, 0], rpy: [0, -1.57079633, 0]}    # from +x, fingers on ±y
     placements:
       # Upright on the left table (top handle up), anywhere in the middle 20 cm, any yaw.
-      on_left: {surface: table_left, offset: {xyz: [0, 0, 0.035]},
+      on_left: {surface: table_left, support: [left_table], offset: {xyz: [0, 0, 0.035]},
                 region: {x: [-0.1, 0.1], y: [-0.1, 0.1]}}
       # On the right table with the side face up: the right hand holds the side handle, so
       # it puts the cube down turned by 90 deg about the cube's y axis.
-      on_right: {surface: table_right, offset: {xyz: [0, 0, 0.035], rpy: [0, -1.57079633, 0]},
+      on_right: {surface: table_right, support: [right_table], offset: {xyz: [0, 0, 0.035], rpy: [0, -1.57079633, 0]},
                  region: {x: [-0.1, 0.1], y: [-0.1, 0.1]}}
     max_grasps: 2                              # the handover holds it with both hands
 
 grasps:
   # Each arm has one grasp (the TCP on the handle frame). The left hand only takes the top,
   # the right hand only the side; in the window both approach from above at about 45 deg.
-  - {name: left_top, gripper: left/hand, handle: cube/top}
-  - {name: right_side, gripper: right/hand, handle: cube/side}
+  - {name: left_top, gripper: left/hand, handle: cube/top,
+     contacts: [left/panda_leftfinger, left/panda_rightfinger]}
+  - {name: right_side, gripper: right/hand, handle: cube/side,
+     contacts: [right/panda_leftfinger, right/panda_rightfinger]}
 
 obstacles:
   # The wall as four boxes around the window.
@@ -80,15 +82,8 @@ obstacles:
 collision:
   # 1 cm: in the handover the two hands' finger pads are 1.4 cm apart.
   margin: 0.01
-  # Pairs that touch by design (excluded in every mode; the DSL has no per-mode exclusion):
-  # the fingers on the cube, the cube on its tables.
-  exclude:
-    - [left/panda_leftfinger, cube]
-    - [left/panda_rightfinger, cube]
-    - [right/panda_leftfinger, cube]
-    - [right/panda_rightfinger, cube]
-    - [cube, left_table]
-    - [cube, right_table]
+  # Contacts are declared where they happen: the fingers in each grasp's `contacts`, the
+  # tables in each placement's `support`.
 
 rules: {max_held: 1}   # one object at most; the cube may still be in both hands (max_grasps)
 

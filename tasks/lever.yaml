@@ -14,7 +14,7 @@ robots:
       - {name: hand, frame: tool0}
 objects:
   - name: lever
-    joint: {type: revolute, parent: world, xyz: [0.55, 0.15, 0.1], axis: [0, 1, 0],
+    joint: {type: revolute, parent: world, xyz: [0.45, 0.15, 0.1], axis: [0, 1, 0],
             limits: [-1.2, 1.2], velocity: 2.0}
     geometry:
       - {box: [0.03, 0.03, 0.3], xyz: [0, 0, 0.15]}
@@ -32,5 +32,9 @@ obstacles:
       - {box: [0.04, 0.6, 0.2], xyz: [0.38, 0.15, 0.1]}
 collision: {margin: 0.02}
 rules: {max_held: 1}
-start: {mode: {lever: closed}}
+start:
+  mode: {lever: closed}
+  # elbow up, wrist pointing down: away from the wrist singularity at wrist_2 = 0
+  q: {arm/shoulder_pan_joint: 0.3, arm/shoulder_lift_joint: -1.57, arm/elbow_joint: 1.57,
+      arm/wrist_1_joint: -1.57, arm/wrist_2_joint: -1.57, arm/wrist_3_joint: 0.0}
 goal: {mode: {lever: open}}

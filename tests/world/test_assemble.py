@@ -42,11 +42,11 @@ def test_lever_world() -> None:
     q = w.neutral()
     np.testing.assert_allclose(_frame(w, "arm/hand", q).homogeneous,
                                _frame(w, "arm/tool0", q).homogeneous)
-    # the handle turns about the lever's pivot (0.55, 0.15, 0.1) around world y
+    # the handle turns about the lever's pivot (0.45, 0.15, 0.1) around world y
     for angle in (-0.6, 0.0, 0.9):
         q[-1] = angle
         p = _frame(w, "lever/grip", q).translation
-        expect = np.array([0.55 + 0.28 * math.sin(angle), 0.15, 0.1 + 0.28 * math.cos(angle)])
+        expect = np.array([0.45 + 0.28 * math.sin(angle), 0.15, 0.1 + 0.28 * math.cos(angle)])
         np.testing.assert_allclose(p, expect, atol=1e-12)
 
 

@@ -1,0 +1,1 @@
+"""Low-level controllers: the acceleration-resolved QPs of DESIGN §3 and their solvers."""

@@ -1,0 +1,108 @@
+"""The simulator: integrates q̈ from the controller at the task's rate and tracks the mode.
+
+Integration is semi-implicit Euler at Δt = 1/rate_hz (200 Hz by default): q̇ ← q̇ + q̈ Δt,
+q ← q + q̇ Δt, t ← t + Δt — the plain double integration of the paper. A non-finite q̈ is
+never integrated (the controller cannot return one; this guards the invariant). With a
+mode target, after each step the tracked mode switches to the target once its constraints
+hold (``tracking.holds``), or if the target mode is not a neighbour of the current one in
+the graph, never (a jump is not a physical event).
+
+Disturbances: ``drop(object, placement)`` puts an object back to a rest state and switches
+the tracked mode accordingly (a part slips out of the gripper); ``set_state`` sets q, q̇ or
+t directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..compiler import CompiledTask
+from ..control.controller import Controller, StepResult
+from ..control.targets import ModeTarget, Target
+from .state import State
+from .tracking import holds
+
+
+@dataclass
+class Events:
+    """Counters of what happened during simulation."""
+
+    steps: int = 0
+    switches: list[tuple[float, int, int]] = field(default_factory=list)
+    braked: int = 0
+    clipped: int = 0
+
+
+class Simulator:
+    def __init__(self, compiled: CompiledTask, controller: Controller, state: State):
+        self.compiled = compiled
+        self.controller = controller
+        self.state = state
+        self.dt = 1.0 / compiled.task.controller.rate_hz
+        self.tol = compiled.task.controller.tolerance
+        self.events = Events()
+        graph = compiled.graph
+        self._neighbours = {m.index: set(graph.neighbours(m.index)) for m in graph.modes}
+        self.last: StepResult | None = None
+
+    def mode_holds(self, mode: int, state: State | None = None) -> bool:
+        s = state or self.state
+        out = self.controller.evaluate(mode, s.q, s.qd, s.t)
+        rows = self.controller.rows
+        return holds(out, rows.position[mode].equality, rows.velocity[mode].equality, self.tol)
+
+    def step(self, target: Target) -> StepResult:
+        """One control step towards ``target``."""
+        s = self.state
+        res = self.controller.step(s.mode, target, s.q, s.qd, s.t)
+        qdd = res.qdd if np.all(np.isfinite(res.qdd)) else np.zeros_like(s.qd)
+        s.qd = s.qd + qdd * self.dt
+        s.q = s.q + s.qd * self.dt
+        s.t += self.dt
+        self.events.steps += 1
+        self.events.braked += res.status == "braked"
+        self.events.clipped += res.status == "clipped"
+        if (isinstance(target, ModeTarget) and target.mode != s.mode
+                and target.mode in self._neighbours[s.mode] and self.mode_holds(target.mode)):
+            self.events.switches.append((s.t, s.mode, target.mode))
+            s.mode = target.mode
+        self.last = res
+        return res
+
+    def run(self, target: Target, duration: float) -> State:
+        """Run ``target`` for ``duration`` seconds (rounded to whole steps)."""
+        for _ in range(max(1, round(duration / self.dt))):
+            self.step(target)
+        return self.state
+
+    def drop(self, obj: str, placement: str, q_object: np.ndarray | None = None) -> None:
+        """Disturbance: ``obj`` is suddenly at rest in ``placement`` (its coordinates set to
+        the placement's discrete value, or to ``q_object``) and the tracked mode follows."""
+        world = self.compiled.world
+        spec = next(o for o in world.task.objects if o.name == obj)
+        idx = [i for i, c in enumerate(world.coordinates) if c.owner_name == obj
+               and c.owner == "object"]
+        pl = spec.placements[placement]
+        if q_object is None:
+            if pl.kind != "q":
+                raise ValueError(f"placement '{placement}' is not discrete: give q_object")
+            q_object = np.asarray(pl.q, dtype=float)
+        self.state.q[idx] = q_object
+        self.state.qd[idx] = 0.0
+        states = dict(self.compiled.graph.modes[self.state.mode].states)
+        states[obj] = placement
+        match = [m.index for m in self.compiled.graph.modes if dict(m.states) == states]
+        if not match:
+            raise ValueError(f"no mode has {obj}={placement} with the other objects as now")
+        self.state.mode = match[0]
+
+    def set_state(self, q: np.ndarray | None = None, qd: np.ndarray | None = None,
+                  t: float | None = None) -> None:
+        if q is not None:
+            self.state.q = np.asarray(q, dtype=float).copy()
+        if qd is not None:
+            self.state.qd = np.asarray(qd, dtype=float).copy()
+        if t is not None:
+            self.state.t = float(t)

@@ -1,0 +1,44 @@
+"""Acceleration box bounds from position, velocity and acceleration limits."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from reactdsl.control.limits import AccelerationBounds
+from reactdsl.world.coordinates import Coordinate
+
+
+def _bounds() -> AccelerationBounds:
+    return AccelerationBounds.from_coordinates([
+        Coordinate("a", "robot", "r", "revolute", -1.0, 1.0, 2.0, 4.0),
+        Coordinate("b", "robot", "r", "continuous", -math.inf, math.inf, 1.0, 3.0),
+    ])
+
+
+def test_inside_limits_at_rest_the_box_is_the_acceleration_limit() -> None:
+    lb, ub = _bounds().box(np.zeros(2), np.zeros(2), kp=25.0, kd=10.0, tau=0.2)
+    np.testing.assert_allclose(lb, [-4.0, -3.0])
+    np.testing.assert_allclose(ub, [4.0, 3.0])
+
+
+def test_near_a_position_limit_the_damped_dynamics_bound_q_ddot() -> None:
+    q = np.array([0.95, 0.0])
+    qd = np.array([0.3, 0.0])
+    lb, ub = _bounds().box(q, qd, kp=25.0, kd=10.0, tau=0.2)
+    assert ub[0] == -25.0 * (0.95 - 1.0) - 10.0 * 0.3 + 0.0  # = -1.75
+    assert lb[0] == -4.0
+
+
+def test_velocity_limit_is_first_order() -> None:
+    lb, ub = _bounds().box(np.zeros(2), np.array([0.0, 0.9]), kp=25.0, kd=10.0, tau=0.2)
+    np.testing.assert_allclose(ub[1], (1.0 - 0.9) / 0.2)
+
+
+def test_crossed_bounds_collapse_inside_the_acceleration_limit() -> None:
+    q = np.array([1.5, 0.0])  # far beyond the upper limit, still moving up
+    qd = np.array([1.9, 0.0])
+    lb, ub = _bounds().box(q, qd, kp=25.0, kd=10.0, tau=0.2)
+    assert lb[0] <= ub[0]
+    assert -4.0 <= lb[0] <= 4.0
