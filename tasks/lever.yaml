@@ -29,7 +29,7 @@ grasps:
 obstacles:
   - name: wall
     geometry:
-      - {box: [0.04, 0.6, 0.2], xyz: [0.38, 0.15, 0.1]}
+      - {box: [0.04, 0.6, 0.2], xyz: [0.3, 0.15, 0.1]}
 collision: {margin: 0.02}
 rules: {max_held: 1}
 start:

@@ -5,7 +5,7 @@ mode σ, Kp = 1/τ², Kd = 2/τ, per step:
 
     hard, position rows of σ:   J q̈ (= or ≤) −Kp f − Kd ḟ − f̈₀
     hard, velocity rows of σ:   G q̈ (= or ≤) −g/τ − ġ₀
-    collision rows:            −J_d q̈ ≤ drift + Kp (d − margin) + Kd ḋ
+    collision rows:            −J_d q̈ ≤ drift + e + Kp (d − margin) + Kd ḋ   (e: drift_observer)
     box bounds on q̈:            joint position, velocity and acceleration limits (limits.py)
     soft target, equalities:    w_s ‖J' q̈ − b'‖²  (least squares: no slack, no row)
     soft target, inequalities:  J' q̈ − ε ≤ b',  ε ≥ 0,  cost w_s ‖ε‖²
@@ -14,7 +14,9 @@ mode σ, Kp = 1/τ², Kd = 2/τ, per step:
 
 The target rows of a switch σ → σ' are the rows of σ' whose constraints σ lacks. When the QP
 fails, the controller brakes: first a QP with only the equality rows of σ and the box (so a
-held object stays held), then, if that fails too, q̈ = clip(−q̇/τ) within the box. It never
+held object stays held) and the collision rows softened by slacks of weight 10⁴, then, if
+that fails too, q̈ = clip(−q̇/τ) within the box. Collision rows may use their own time
+constant (``collision.time_constant_s``). It never
 returns NaN and reports what happened.
 """
 
@@ -25,11 +27,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiler import CompiledTask
+from .collision import CollisionRows
+from .drift_observer import DriftObserver
 from .limits import AccelerationBounds
 from .qp.problem import QP
 from .qp.select import make_solver
 from .rows import ModeRows
 from .targets import ConfigTarget, ModeTarget, Target
+
+BRAKE_SLACK_WEIGHT = 1e4
+"""Weight of collision-row slacks when braking: violation is allowed only when unavoidable."""
 
 
 @dataclass
@@ -51,7 +58,7 @@ class Controller:
     workspaces, so one controller serves every action of a policy."""
 
     def __init__(self, compiled: CompiledTask, *, solver: str | None = None,
-                 collisions=None):
+                 collisions: CollisionRows | bool = True):
         spec = compiled.task.controller
         self.compiled = compiled
         self.nq = compiled.world.nq
@@ -66,8 +73,15 @@ class Controller:
         self.robot = np.array([c.owner != "object" for c in compiled.world.coordinates])
         self.solver = make_solver(solver or spec.solver)
         self.brake_solver = make_solver("piqp")
-        self.collisions = collisions
-        self.margin = compiled.task.collision.margin
+        spec_c = compiled.task.collision
+        self.margin = spec_c.margin
+        tau_c = spec_c.time_constant_s or self.tau
+        self.kp_c, self.kd_c = 1.0 / tau_c**2, 2.0 / tau_c
+        if collisions is True:
+            collisions = CollisionRows(compiled.world, compiled.collisions, compiled.graph,
+                                       spec_c.margin, spec_c.activation_distance)
+        self.collisions = collisions or None
+        self.observer = DriftObserver()
         self._fns = [compiled.mode_function(k) for k in range(len(compiled.graph.modes))]
         self._t = np.zeros(1)
 
@@ -121,14 +135,17 @@ class Controller:
         lb, ub = self.bounds.box(q, qd, self.kp, self.kd, self.tau)
         a_rows, a_rhs, c_rows, c_rhs = self._hard(mode, q, qd, t)
         min_d, coll = np.inf, 0
+        coll_rows, coll_rhs = np.zeros((0, n)), np.zeros(0)
         if self.collisions is not None:
             d, jd, dd, drift = self.collisions.rows(q, qd, t, mode)
             coll = len(d)
             if coll:
                 min_d = float(np.min(d))
-                c_rows = np.vstack([c_rows, -jd])
-                c_rhs = np.concatenate([c_rhs, drift + self.kp * (d - self.margin)
-                                        + self.kd * dd])
+                drift = drift + self.observer.correction(self.collisions.last_pairs, dd, t)
+                coll_rows = -jd
+                coll_rhs = drift + self.kp_c * (d - self.margin) + self.kd_c * dd
+                c_rows = np.vstack([c_rows, coll_rows])
+                c_rhs = np.concatenate([c_rhs, coll_rhs])
         m_rows, m_rhs, d_rows, d_rhs = self._target(mode, target, q, qd, t)
         k = d_rows.shape[0]
         # cost: w_a‖q̈‖² + w_0‖q̈ + q̇/τ‖² + w_s‖M q̈ − m‖² + w_s‖ε‖²  (½xᵀHx + gᵀx form)
@@ -145,17 +162,29 @@ class Controller:
                 lb=np.concatenate([lb, np.zeros(k)]), ub=np.concatenate([ub, np.full(k, np.inf)]))
         sol = self.solver.solve(qp)
         rows = (a_rows.shape[0] + c_rows.shape[0], m_rows.shape[0] + k)
+        if coll:
+            x = sol.x[:n] if sol.ok else np.zeros(n)
+            self.observer.predicted(self.collisions.last_pairs, -coll_rows @ x + drift)
         if sol.ok:
             return StepResult(sol.x[:n].copy(), "solved", sol.backend, rows[0], rows[1],
                               coll, min_d)
-        return self._brake(q, qd, lb, ub, a_rows, a_rhs, rows, coll, min_d)
+        return self._brake(q, qd, lb, ub, a_rows, a_rhs, coll_rows, coll_rhs, rows, coll, min_d)
 
-    def _brake(self, q, qd, lb, ub, a_rows, a_rhs, rows, coll, min_d) -> StepResult:
-        n = self.nq
-        h = np.eye(n) * 2 * (self.w_acc + self.w_zero)
-        grad = 2 * self.w_zero * qd / self.tau
-        sol = self.brake_solver.solve(QP(h, grad, A=a_rows, b=a_rhs, lb=lb, ub=ub))
+    def _brake(self, q, qd, lb, ub, a_rows, a_rhs, coll_rows, coll_rhs, rows, coll, min_d
+               ) -> StepResult:
+        """The main QP failed: keep the equality rows of σ, and the collision rows as soft
+        (slack weight ``BRAKE_SLACK_WEIGHT``), and slow down."""
+        n, k = self.nq, coll_rows.shape[0]
+        h = np.zeros((n + k, n + k))
+        h[np.arange(n), np.arange(n)] = 2 * (self.w_acc + self.w_zero)
+        h[np.arange(n, n + k), np.arange(n, n + k)] = 2 * BRAKE_SLACK_WEIGHT
+        grad = np.concatenate([2 * self.w_zero * qd / self.tau, np.zeros(k)])
+        qp = QP(h, grad, A=np.hstack([a_rows, np.zeros((a_rows.shape[0], k))]), b=a_rhs,
+                C=np.hstack([coll_rows, -np.eye(k)]), u=coll_rhs,
+                lb=np.concatenate([lb, np.zeros(k)]), ub=np.concatenate([ub, np.full(k, np.inf)]))
+        sol = self.brake_solver.solve(qp)
         if sol.ok:
-            return StepResult(sol.x.copy(), "braked", sol.backend, rows[0], rows[1], coll, min_d)
+            return StepResult(sol.x[:n].copy(), "braked", sol.backend, rows[0], rows[1], coll,
+                              min_d)
         return StepResult(np.clip(-qd / self.tau, lb, ub), "clipped", "none", rows[0], rows[1],
                           coll, min_d)

@@ -5,7 +5,9 @@ Checked pairs: links of different robots, links × objects, links × obstacles, 
 objects, objects × obstacles; a robot's own links only with ``collision.self_collision``
 (never adjacent links). ``collision.exclude`` removes pairs and ``collision.include`` adds
 them in every mode. Per mode, pairs in contact are dropped: a held object and its gripper's
-link plus the grasp's ``contacts``; a placed object and its placement's ``support``.
+link plus the grasp's ``contacts``; a placed object and its placement's ``support``; a placed
+object and the touching bodies of every free gripper that has a grasp on it (the approach to
+a grasp, and the retreat after a release, happen in contact).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 
+from ..spec.grasp import Grasp
 from ..world.assemble import World
 from .modes import Mode
 
@@ -36,25 +39,35 @@ class CollisionPlan:
             return {ref}
         return {b for b, k in self.bodies.items() if k == f"link:{ref}"}
 
+    def touching(self, world: World, grasp: Grasp) -> set[str]:
+        """Bodies of the gripper that touch the object in ``grasp``: the links on the
+        gripper frame's joint (they carry the fingers) and the grasp's ``contacts``."""
+        robot = grasp.gripper.split("/", 1)[0]
+        joint = world.model.frames[world.frame_id(grasp.gripper)].parentJoint
+        out = {b for b, kind in self.bodies.items() if kind == f"link:{robot}"
+               and world.model.frames[world.frame_id(b)].parentJoint == joint}
+        for ref in grasp.contacts:
+            out |= self.expand(ref)
+        return out
+
     def pairs(self, world: World, mode: Mode) -> list[Pair]:
         drop: set[Pair] = set()
         objects = {o.name: o for o in world.task.objects}
-        grasps = {g.label: g for g in world.task.grasps}
+        busy = {world.task.grasps[i].gripper for i, g in enumerate(world.task.grasps)
+                if g.label in mode.grasps()}
         for obj, state in mode.states:
             if isinstance(state, frozenset):
-                for label in state:
-                    g = grasps[label]
-                    robot = g.gripper.split("/", 1)[0]
-                    joint = world.model.frames[world.frame_id(g.gripper)].parentJoint
-                    # the links on the gripper's joint carry the fingers that touch the object
-                    touching = {b for b, kind in self.bodies.items() if kind == f"link:{robot}"
-                                and world.model.frames[world.frame_id(b)].parentJoint == joint}
-                    for ref in g.contacts:
-                        touching |= self.expand(ref)
-                    drop |= {_pair(obj, b) for b in touching}
-            else:
-                for ref in objects[obj].placements[state].support:
-                    drop |= {_pair(obj, b) for b in self.expand(ref)}
+                for g in world.task.grasps:
+                    if g.label in state:
+                        drop |= {_pair(obj, b) for b in self.touching(world, g)}
+                continue
+            for ref in objects[obj].placements[state].support:
+                drop |= {_pair(obj, b) for b in self.expand(ref)}
+            # a free gripper may touch what it is about to grasp: the approach to a grasp
+            # ends in contact, which a margin would forbid
+            for g in world.task.grasps:
+                if g.object == obj and g.gripper not in busy:
+                    drop |= {_pair(obj, b) for b in self.touching(world, g)}
         return sorted(self.base - drop)
 
 

@@ -20,6 +20,9 @@ Pair = Annotated[list[Ref], Field(min_length=2, max_length=2)]
 class CollisionSpec(Strict):
     margin: NonNegFloat = Field(default=0.02, description="Minimum distance (m).")
     activation_distance: PositiveFloat = Field(default=0.2, description="Pairs beyond: no row.")
+    time_constant_s: PositiveFloat | None = Field(
+        default=None, description="τ of the collision rows' damped dynamics (s); null: the "
+        "controller's. A longer one brakes earlier, which keeps the rows feasible at speed.")
     self_collision: bool = Field(default=False, description="Check a robot's links pairwise.")
     exclude: list[Pair] = Field(default_factory=list)
     include: list[Pair] = Field(default_factory=list)

@@ -1,0 +1,310 @@
+"""Collision-avoidance rows of the acceleration-level QP (DESIGN §3, issue 4 item 2).
+
+For every geometry pair that a mode checks (``CollisionPlan.pairs``: bodies not in contact
+in that mode) and whose signed distance d (m) is below ``activation_distance``, with coal's
+witness points p_a on a, p_b on b (world frame, m) and the unit normal n from b to a:
+
+    ḋ  = nᵀ (v_a − v_b) = J_d q̇ + ∂d/∂t,      J_d = nᵀ (J_a − J_b)        (1 × nq)
+    d̈  ≈ J_d q̈ + drift,                         drift = nᵀ (a_a − a_b)|_{q̈=0}
+
+J_a is the Jacobian of the point of body a now at p_a (rigidly attached to a's joint),
+``LOCAL_WORLD_ALIGNED``: ``v_a = J_a q̇``; a_a its classical acceleration. The controller adds
+the hard rows ``−J_d q̈ ≤ drift + Kp (d − margin) + Kd ḋ`` (``d̈ ≥ −Kp(d − m) − Kd ḋ``).
+
+How it is computed, per call (``rows``):
+
+1. ``computeJointJacobiansTimeVariation(q, q̇)``: joint placements, the WORLD joint Jacobian
+   columns ``J = [Jv; Jω]`` (6 × nv, at the world origin) and their time derivative ``J̇``.
+   For each joint j with support mask s_j the spatial velocity and the velocity-product
+   acceleration at the world origin are ``V_j = J (s_j ∘ q̇)`` and ``A_j = J̇ (s_j ∘ q̇)``
+   (one matrix product for all joints). A point x on j then has
+   ``v = V_j,lin + V_j,ang × x`` and ``a = A_j,lin + A_j,ang × x + V_j,ang × v``, and
+   ``nᵀ J_x = s_j ∘ (nᵀ Jv + (x × n)ᵀ Jω)``.
+2. Broad phase: each geometry has a bounding sphere (``bounding_spheres``); pairs whose
+   sphere lower bound ``‖c_a − c_b‖ − r_a − r_b`` is not below the activation distance are
+   skipped with one vectorised numpy test (no coal call).
+3. Exact distance (pinocchio ``computeDistance``, coal GJK/EPA) on the remaining pairs only,
+   then the activation filter on the exact d.
+
+Approximations and conventions:
+
+- The rotation of the normal (ṅ) and the sliding of the witness points over the surfaces are
+  neglected in the drift (the points are treated as fixed on their bodies). This is exact for
+  a point-like feature against a fixed flat face; the error is of order
+  curvature × relative speed² (e.g. ``r (|ω|² − (ω·n)²)`` for a sphere of radius r spinning at
+  ω against a static face). ḋ and J_d are exact to first order away from feature switches.
+- Meshes (coal BVH models) are replaced by their convex hulls (``convex_meshes=True``,
+  default): conservative (the hull contains the mesh), ~100× cheaper, and GJK/EPA gives a true
+  signed distance with a normal when they penetrate. With ``convex_meshes=False`` the BVH is
+  queried as is; coal then reports 0 or a small negative value when triangles overlap, and
+  the normal may be missing (we fall back to the witness points, then the bounding-sphere
+  centres, for n).
+- Penetration (d < 0) is returned as is, with coal's EPA normal (still from b to a), so the
+  damped row pushes the bodies apart (d̈ ≥ −Kp (d − m) − Kd ḋ > 0 for d < m, ḋ ≈ 0).
+- Obstacles on moving frames: their placement is set from the frame's pose at t before the
+  query; the obstacle point's velocity and acceleration come from the analytic t-derivatives
+  of the frame pose (``moving_obstacle``), and enter ḋ (as ∂d/∂t) and the drift.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from ..graph.collision_pairs import CollisionPlan
+from ..graph.modes import Mode, ModeGraph
+from ..world.assemble import World
+from .bounding_spheres import bounding_sphere
+from .moving_obstacle import FrameMotion, point_motion
+
+_EMPTY = np.zeros(0)
+_I4 = np.eye(4)
+
+
+@dataclass
+class _ModePairs:
+    """Precomputed index arrays of one mode (P geometry pairs over G geometries)."""
+
+    pair_ids: np.ndarray     # (P,) indices into the private GeometryModel.collisionPairs
+    ia: np.ndarray           # (P,) slot of geometry a in ``geoms``
+    ib: np.ndarray           # (P,) slot of geometry b in ``geoms``
+    radius_sum: np.ndarray   # (P,) r_a + r_b (m)
+    geoms: np.ndarray        # (G,) geometry indices the mode touches
+    joint_slot: np.ndarray   # (G,) 1 + slot in ``joints`` of the geometry's joint (0: world)
+    joints: list[int]        # joints carrying the mode's geometry (no universe)
+    local_center: np.ndarray  # (G, 4, 1) homogeneous sphere centre in the joint frame
+    moving: list[tuple[int, int]]  # (slot in geoms, geometry index) of moving obstacles
+    pair_list: list[int]     # pair_ids as Python ints
+
+
+class CollisionRows:
+    """Collision rows ``(d, J_d, ḋ, drift)`` of the pairs a mode checks.
+
+    ``world``: the assembled task; ``collisions``: its ``CollisionPlan``; ``graph``: the
+    ``ModeGraph`` (modes by index); ``margin`` (m) is kept for the controller;
+    ``activation_distance`` (m): pairs at or beyond it give no row.
+    """
+
+    def __init__(self, world: World, collisions: CollisionPlan, graph: ModeGraph,
+                 margin: float, activation_distance: float, *, convex_meshes: bool = True):
+        if world.model.nq != world.model.nv:
+            raise ValueError("collision rows need nq == nv (one coordinate per dof)")
+        if activation_distance <= margin:
+            raise ValueError("activation_distance must exceed margin")
+        self.world = world
+        self.margin = float(margin)
+        self.activation_distance = float(activation_distance)
+        self.model = world.model
+        self.data = world.model.createData()
+        self.geometry = world.geometry.copy()
+        self.names = [g.name for g in self.geometry.geometryObjects]
+        if convex_meshes:
+            for go in self.geometry.geometryObjects:
+                if isinstance(go.geometry, coal.BVHModelBase):
+                    bvh = go.geometry.clone()
+                    bvh.buildConvexHull(True, "Qt")
+                    go.geometry = bvh.convex
+        self._spheres = [bounding_sphere(go.geometry) for go in self.geometry.geometryObjects]
+        self._joint = np.array([go.parentJoint for go in self.geometry.geometryObjects])
+        self._motions: dict[str, FrameMotion] = {}
+        self._moving_local: dict[int, tuple[str, pin.SE3]] = {}
+        for name, frame in world.moving_obstacles.items():
+            g = self.names.index(name)
+            if frame not in self._motions:
+                self._motions[frame] = FrameMotion.build(world.frames, frame)
+            p0, r0, *_ = self._motions[frame].at(0.0)
+            local = pin.SE3(r0, p0).inverse() * self.geometry.geometryObjects[g].placement
+            self._moving_local[g] = (frame, local)
+        nv, nj = self.model.nv, self.model.njoints
+        self._mask = np.zeros((nj, nv))
+        for j in range(1, nj):
+            for k in self.model.supports[j]:
+                if k > 0:
+                    jm = self.model.joints[k]
+                    self._mask[j, jm.idx_v:jm.idx_v + jm.nv] = 1.0
+        self._by_body: dict[str, list[int]] = {}
+        for g, name in enumerate(self.names):
+            self._by_body.setdefault(world.geometry_owner[name], []).append(g)
+        self._pair_id: dict[tuple[int, int], int] = {}
+        self.modes = [self._mode(collisions.pairs(world, m)) for m in graph.modes]
+        self.geometry_data = pin.GeometryData(self.geometry)
+        self._pair_a = np.array([p.first for p in self.geometry.collisionPairs], dtype=int)
+        self._pair_b = np.array([p.second for p in self.geometry.collisionPairs], dtype=int)
+        self._pair_info = [(int(self._joint[a]), int(self._joint[b]))
+                           for a, b in zip(self._pair_a, self._pair_b, strict=True)]
+        self.last_candidates = 0
+        """Pairs that passed the bounding-sphere broad phase in the last ``rows`` call."""
+        self.last_pairs: np.ndarray = np.zeros(0, dtype=int)
+        """Pair ids (into ``geometry.collisionPairs``) of the rows of the last ``rows`` call."""
+
+    # ---------------------------------------------------------------- precomputation
+    def _mode(self, body_pairs: list[tuple[str, str]]) -> _ModePairs:
+        pairs = []
+        for a, b in body_pairs:
+            for ga in self._by_body.get(a, []):
+                for gb in self._by_body.get(b, []):
+                    key = (min(ga, gb), max(ga, gb))
+                    if key not in self._pair_id:
+                        self._pair_id[key] = len(self.geometry.collisionPairs)
+                        self.geometry.addCollisionPair(pin.CollisionPair(*key))
+                    pairs.append(key)
+        geoms = np.array(sorted({g for p in pairs for g in p}), dtype=int)
+        slot = {g: i for i, g in enumerate(geoms)}
+        joints = sorted({int(self._joint[g]) for g in geoms} - {0})
+        jslot = {j: i for i, j in enumerate(joints)}
+        centers = np.zeros((len(geoms), 3))
+        for i, g in enumerate(geoms):
+            c, _r = self._spheres[g]
+            centers[i] = self.geometry.geometryObjects[int(g)].placement.act(c)
+        radius = np.array([self._spheres[g][1] for g in geoms])
+        ia = np.array([slot[a] for a, _ in pairs], dtype=int)
+        ib = np.array([slot[b] for _, b in pairs], dtype=int)
+        return _ModePairs(
+            pair_ids=np.array([self._pair_id[p] for p in pairs], dtype=int), ia=ia, ib=ib,
+            radius_sum=radius[ia] + radius[ib] if pairs else _EMPTY, geoms=geoms,
+            joint_slot=np.array([jslot.get(int(self._joint[g]), -1) + 1 for g in geoms],
+                                dtype=int),
+            joints=joints,
+            local_center=np.concatenate((centers, np.ones((len(geoms), 1))), 1)[:, :, None],
+            moving=[(i, int(g)) for i, g in enumerate(geoms) if int(g) in self._moving_local],
+            pair_list=[self._pair_id[p] for p in pairs])
+
+    def _mode_of(self, mode: int | Mode) -> _ModePairs:
+        return self.modes[mode.index if isinstance(mode, Mode) else int(mode)]
+
+    def mode_pairs(self, mode: int | Mode) -> list[tuple[str, str]]:
+        """Geometry-name pairs checked in a mode."""
+        mp = self._mode_of(mode)
+        return [(self.names[self._pair_a[k]], self.names[self._pair_b[k]]) for k in mp.pair_ids]
+
+    def row_names(self) -> list[tuple[str, str]]:
+        """Geometry-name pairs (a, b) of the rows of the last ``rows`` call."""
+        return [(self.names[self._pair_a[k]], self.names[self._pair_b[k]])
+                for k in self.last_pairs]
+
+    # ---------------------------------------------------------------- per call
+    def rows(self, q: np.ndarray, qd: np.ndarray, t: float, mode: int | Mode
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(d (K,), J_d (K, nq), ḋ (K,), drift (K,))`` of the active pairs, in m, m/s, m/s².
+
+        ``ḋ`` includes ∂d/∂t of moving obstacles (so ḋ ≠ J_d q̇ there); rows are ordered as
+        ``row_names()``.
+        """
+        mp = self._mode_of(mode)
+        nv = self.model.nv
+        self.last_candidates = 0
+        if len(mp.pair_ids) == 0:
+            self.last_pairs = mp.pair_ids
+            return _EMPTY, np.zeros((0, nv)), _EMPTY, _EMPTY
+        model, data, gm, gd = self.model, self.data, self.geometry, self.geometry_data
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        pin.updateGeometryPlacements(model, data, gm, gd)
+        # broad phase: bounding-sphere centres in the world, one vectorised bound
+        if mp.joints:
+            oMi = data.oMi
+            h = np.array([_I4] + [oMi[j].homogeneous for j in mp.joints])
+            centers = np.matmul(h[mp.joint_slot], mp.local_center)[:, :3, 0]
+        else:
+            centers = mp.local_center[:, :3, 0].copy()
+        states = {}
+        if mp.moving:
+            for i, g in mp.moving:
+                frame, local = self._moving_local[g]
+                if frame not in states:
+                    states[frame] = self._motions[frame].at(t)
+                p, r = states[frame][0], states[frame][1]
+                m = pin.SE3(r, p) * local
+                gd.oMg[g] = m
+                centers[i] = m.act(self._spheres[g][0])
+        diff = centers[mp.ia] - centers[mp.ib]
+        lower = np.sqrt(np.einsum("ij,ij->i", diff, diff)) - mp.radius_sum
+        near = np.flatnonzero(lower < self.activation_distance).tolist()
+        self.last_candidates = len(near)
+        # exact distances (coal via pinocchio; computeDistance clears the kept result)
+        ids, dist, pts_a, pts_b, nrm, jas, jbs = [], [], [], [], [], [], []
+        act = self.activation_distance
+        info = self._pair_info
+        pair_ids = mp.pair_list
+        for k in near:
+            pid = pair_ids[k]
+            res = pin.computeDistance(gm, gd, pid)
+            d = res.min_distance
+            if d < act:
+                ids.append(pid)
+                dist.append(d)
+                pts_a.append(res.getNearestPoint1())
+                pts_b.append(res.getNearestPoint2())
+                nrm.append(res.normal)
+                ja, jb = info[pid]
+                jas.append(ja)
+                jbs.append(jb)
+        kk = len(ids)
+        self.last_pairs = np.array(ids, dtype=int)
+        if not kk:
+            return _EMPTY, np.zeros((0, nv)), _EMPTY, _EMPTY
+        d = np.array(dist)
+        x = np.array(pts_a + pts_b)            # (2K, 3) witness points: p_a then p_b
+        n2 = np.array(nrm + nrm)               # coal: from a to b (sign flipped below)
+        nn = np.einsum("ij,ij->i", n2, n2)
+        if not (np.abs(nn - 1.0) < 1e-6).all():
+            n2 = self._fix_normals(d, n2, x, kk, nn)
+        n2 *= -1.0                             # from b to a
+        jab = np.array(jas + jbs)
+        # spatial velocity V_j and velocity-product acceleration A_j of every joint (world
+        # origin), then per witness point: F = [n; x × n] so that nᵀ J_x = s_j ∘ (Fᵀ J)
+        jac = data.J
+        va = self._mask @ (np.concatenate((jac, data.dJ)) * qd).T   # (nj, 12)
+        vj = va[jab]
+        w = vj[:, 3:6]
+        xn = _cross(x, n2)
+        f = np.concatenate((n2, xn), axis=1)
+        side = (f @ jac) * self._mask[jab]
+        rows = side[:kk] - side[kk:]
+        # n·a_x = Fᵀ A_j + n·(ω × v_x),  v_x = V_lin + ω × x
+        vx = vj[:, :3] + _cross(w, x)
+        acc = np.einsum("ij,ij->i", f, vj[:, 6:]) + np.einsum("ij,ij->i", n2, _cross(w, vx))
+        drift = acc[:kk] - acc[kk:]
+        dd = rows @ qd
+        if states:
+            self._moving_terms(states, x, n2, kk, dd, drift)
+        return d, rows, dd, drift
+
+    def _moving_terms(self, states, x, n2, kk, dd, drift) -> None:
+        """Add the moving obstacles' point velocity/acceleration to ḋ and the drift."""
+        for k, pid in enumerate(self.last_pairs):
+            for g, i, sign in ((self._pair_a[pid], k, 1.0), (self._pair_b[pid], kk + k, -1.0)):
+                if int(g) in self._moving_local:
+                    vo, ao = point_motion(states[self._moving_local[int(g)][0]], x[i])
+                    dd[k] += sign * (n2[k] @ vo)
+                    drift[k] += sign * (n2[k] @ ao)
+
+    def _fix_normals(self, d, n2, x, kk, nn) -> np.ndarray:
+        """Normals (coal's a→b sense) where coal gives none (BVH meshes): from the witness
+        points, else from the bounding-sphere centres' world offset (geometry placements)."""
+        n = n2[:kk].copy()
+        for k in np.flatnonzero(~(np.abs(nn[:kk] - 1.0) < 1e-6)):
+            v = x[kk + k] - x[k]                      # a → b
+            if d[k] < 0:
+                v = -v
+            if v @ v < 1e-18:
+                pid = int(self.last_pairs[k])
+                ma = self.geometry_data.oMg[int(self._pair_a[pid])]
+                mb = self.geometry_data.oMg[int(self._pair_b[pid])]
+                v = mb.act(self._spheres[int(self._pair_b[pid])][0]) - \
+                    ma.act(self._spheres[int(self._pair_a[pid])][0])
+            if v @ v < 1e-18:
+                v = np.array([0.0, 0.0, -1.0])
+            n[k] = v / np.sqrt(v @ v)
+        return np.concatenate((n, n))
+
+
+_I1 = np.array([1, 2, 0])
+_I2 = np.array([2, 0, 1])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (N, 3) arrays (cheaper than ``np.cross`` for small N)."""
+    return a.take(_I1, 1) * b.take(_I2, 1) - a.take(_I2, 1) * b.take(_I1, 1)
