@@ -14,7 +14,8 @@ from ..spec.controller import Tolerance
 
 
 def holds(outputs, pos_eq: np.ndarray, vel_eq: np.ndarray, tol: Tolerance) -> bool:
-    """Whether a mode's constraints hold, from its function's outputs ``(f, J, ḟ, f̈₀, g, G, ġ₀)``."""
+    """Whether a mode's constraints hold, given its function's outputs
+    ``(f, J, ḟ, f̈₀, g, G, ġ₀)``."""
     f, _, fd, _, g, _, _ = outputs
     f, fd, g = f.ravel(), fd.ravel(), g.ravel()
     if f.size:

@@ -1,0 +1,111 @@
+"""Controller step cost per task, as JSON: µs per step, real-time factor, backends, naive.
+
+For each task: from the nominal start, an episode of random actions (mode switches and
+random targets, one per second, seeded) is simulated at the task's rate; every step is timed
+(assemble + solve + integrate + mode tracking, collision rows included). Reported per task:
+
+- ``step_us``: median µs per step with the default backend (DAQP hot start, PIQP fallback);
+- ``rt_factor``: (1 / rate_hz) / median step time — how many times faster than real time on
+  one core;
+- ``piqp_step_us``: the same episode with PIQP as the only backend;
+- ``naive_step_us``: the same controller evaluating the constraint functions with the CasADi
+  virtual machine and numpy arguments instead of the compiled C (the naive implementation);
+- ``daqp_vs_piqp_max_abs``: on the states of the default run, max |q̈_DAQP − q̈_PIQP| with
+  PIQP polished to its exact active set (agreement check of the hot-started backend).
+
+    .venv/bin/python benchmarks/controller.py [task ...] [--seconds S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from reactdsl.compiler import _functions, compile_task, mode_function_name
+from reactdsl.control.controller import Controller
+from reactdsl.control.qp.piqp_backend import PiqpSolver
+from reactdsl.graph.checks import nominal_start
+from reactdsl.sim.safety import random_targets
+from reactdsl.control.targets import ConfigTarget, ModeTarget
+from reactdsl.sim.simulator import Simulator
+from reactdsl.sim.state import State
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class NaiveController(Controller):
+    """Evaluates the mode functions with the CasADi VM (numpy in, numpy out)."""
+
+    def __init__(self, compiled, **kw):
+        super().__init__(compiled, **kw)
+        fns = _functions(compiled.symbols, compiled.graph, compiled.constraints)
+        self._vm = [fns[mode_function_name(k)] for k in range(len(compiled.graph.modes))]
+
+    def evaluate(self, mode, q, qd, t):
+        return tuple(np.asarray(x) for x in self._vm[mode].call([q, qd, t]))
+
+
+def episode(compiled, controller, seconds: float, seed: int):
+    rng = np.random.default_rng(seed)
+    targets = [ModeTarget(k) for k in range(len(compiled.graph.modes))]
+    targets += [ConfigTarget(q) for q in random_targets(compiled, 5, rng)]
+    q0 = nominal_start(compiled.symbols)
+    sim = Simulator(compiled, controller, State(q0, np.zeros_like(q0), 0.0,
+                                                compiled.graph.start))
+    steps = round(1.0 / sim.dt)
+    times, states = [], []
+    for _ in range(int(seconds)):
+        target = targets[rng.integers(len(targets))]
+        for _ in range(steps):
+            states.append((sim.state.copy(), target))
+            t0 = time.perf_counter_ns()
+            sim.step(target)
+            times.append(time.perf_counter_ns() - t0)
+    return statistics.median(times) / 1e3, states, sim.events
+
+
+def bench(name: str, seconds: float, out: Path) -> dict:
+    compiled = compile_task(ROOT / "tasks" / f"{name}.yaml", out / name)
+    rate = compiled.task.controller.rate_hz
+    default = Controller(compiled)
+    step_us, states, events = episode(compiled, default, seconds, 0)
+    piqp_us, _, _ = episode(compiled, Controller(compiled, solver="piqp"), seconds, 0)
+    naive_us, _, _ = episode(compiled, NaiveController(compiled), seconds, 0)
+    reference = Controller(compiled, solver="piqp")
+    reference.solver = PiqpSolver(polish=True)
+    check = Controller(compiled)
+    worst = 0.0
+    for s, target in states[:: max(1, len(states) // 200)]:
+        a = check.step(s.mode, target, s.q, s.qd, s.t)
+        b = reference.step(s.mode, target, s.q, s.qd, s.t)
+        if a.status == b.status == "solved":
+            worst = max(worst, float(np.abs(a.qdd - b.qdd).max()))
+    return {
+        "task": name, "nq": compiled.world.nq, "rate_hz": rate,
+        "steps": len(states), "braked": events.braked, "clipped": events.clipped,
+        "step_us": round(step_us, 1), "rt_factor": round(1e6 / rate / step_us, 1),
+        "piqp_step_us": round(piqp_us, 1), "naive_step_us": round(naive_us, 1),
+        "speedup_vs_naive": round(naive_us / step_us, 2),
+        "daqp_vs_piqp_max_abs": worst,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("tasks", nargs="*", default=["lever", "dual", "pr2", "delta"])
+    ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per run")
+    args = ap.parse_args()
+    out = ROOT / "build" / "bench"
+    results = [bench(n, args.seconds, out) for n in args.tasks]
+    print(json.dumps({"benchmark": "controller", "machine": platform.machine(),
+                      "results": results}, indent=1))
+
+
+if __name__ == "__main__":
+    main()

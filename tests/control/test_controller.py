@@ -1,0 +1,77 @@
+"""The QP controller: hard rows are met exactly, failures brake within bounds, DAQP agrees
+with PIQP."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from reactdsl.control.controller import Controller
+from reactdsl.control.qp.piqp_backend import PiqpSolver
+from reactdsl.control.qp.problem import failed_solution
+from reactdsl.control.targets import ConfigTarget, ModeTarget
+from reactdsl.graph.checks import nominal_start
+from reactdsl.sim.simulator import Simulator
+from reactdsl.sim.state import State
+
+
+def _start(c):
+    return nominal_start(c.symbols), np.zeros(c.world.nq)
+
+
+def test_hard_equality_rows_follow_the_damped_dynamics(lever_compiled) -> None:
+    c = lever_compiled
+    ctl = Controller(c, collisions=False)
+    q, qd = _start(c)
+    qd = qd + 0.1
+    grasp = next(m.index for m in c.graph.modes if m.held())
+    res = ctl.step(c.graph.start, ModeTarget(grasp), q, qd, 0.0)
+    assert res.status == "solved"
+    f, jac, fd, fdd0, *_ = (np.asarray(x).copy() for x in ctl.evaluate(c.graph.start, q, qd, 0.0))
+    eq = ctl.rows.position[c.graph.start].equality
+    achieved = (jac @ res.qdd + fdd0.ravel())[eq]
+    wanted = (-ctl.kp * f.ravel() - ctl.kd * fd.ravel())[eq]
+    np.testing.assert_allclose(achieved, wanted, atol=1e-8)
+
+
+def test_failed_qp_brakes_and_never_returns_nan(lever_compiled, monkeypatch) -> None:
+    c = lever_compiled
+    ctl = Controller(c)
+    q, qd = _start(c)
+    qd = qd + 0.5
+    monkeypatch.setattr(ctl.solver, "solve",
+                        lambda qp: failed_solution(qp.n, "infeasible", "test", -1))
+    res = ctl.step(c.graph.start, ConfigTarget(q + 0.3), q, qd, 0.0)
+    assert res.status == "braked"
+    lb, ub = ctl.bounds.box(q, qd, ctl.kp, ctl.kd, ctl.tau)
+    assert np.all(np.isfinite(res.qdd))
+    assert np.all(res.qdd >= lb - 1e-9) and np.all(res.qdd <= ub + 1e-9)
+    # braking slows the robot down
+    assert np.dot(res.qdd[:6], qd[:6]) < 0
+    monkeypatch.setattr(ctl.brake_solver, "solve",
+                        lambda qp: failed_solution(qp.n, "failed", "test", -1))
+    res = ctl.step(c.graph.start, ConfigTarget(q + 0.3), q, qd, 0.0)
+    assert res.status == "clipped"
+    assert np.all(np.isfinite(res.qdd))
+    assert np.all(res.qdd >= lb - 1e-9) and np.all(res.qdd <= ub + 1e-9)
+
+
+def test_daqp_agrees_with_polished_piqp_along_a_run(lever_compiled) -> None:
+    c = lever_compiled
+    fast = Controller(c, solver="daqp")
+    ref = Controller(c, solver="piqp")
+    ref.solver = PiqpSolver(polish=True)
+    q, qd = _start(c)
+    sim = Simulator(c, Controller(c), State(q, qd, 0.0, c.graph.start))
+    grasp = next(m.index for m in c.graph.modes if m.held())
+    worst, compared = 0.0, 0
+    for k in range(400):
+        s = sim.state
+        target = ModeTarget(grasp) if k < 300 else ConfigTarget(s.q + 0.2)
+        a = fast.step(s.mode, target, s.q, s.qd, s.t)
+        b = ref.step(s.mode, target, s.q, s.qd, s.t)
+        if a.status == b.status == "solved":
+            worst = max(worst, float(np.abs(a.qdd - b.qdd).max()))
+            compared += 1
+        sim.step(target)
+    assert compared > 300
+    assert worst < 1e-6

@@ -1,0 +1,31 @@
+"""Valid random states: on the mode's constraints, inside the limits, reproducible."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from reactdsl.sim.random_states import StateSampler
+
+
+def test_samples_satisfy_their_mode(compiled) -> None:
+    c = compiled("dual")
+    sampler = StateSampler(c)
+    for mode in c.graph.modes:
+        got = sampler.sample(mode.index, 3, seed=1, max_tries=400)
+        assert got.states, f"no valid state for {mode.label}"
+        assert 0 < got.acceptance <= 1
+        for s in got.states:
+            assert s.mode == mode.index and not s.qd.any()
+            f = c.mode_function(mode.index)(s.q, s.qd, np.array([s.t]))[0].ravel()
+            eq = sampler.rows.position[mode.index].equality
+            assert np.abs(f[eq]).max(initial=0) < 1e-4
+            assert f[~eq].max(initial=-1) <= 1e-6
+
+
+def test_sampling_is_reproducible_and_rejects_collisions(compiled) -> None:
+    c = compiled("lever")
+    a = StateSampler(c).sample(0, 4, seed=3)
+    b = StateSampler(c).sample(0, 4, seed=3)
+    assert [s.q.tolist() for s in a.states] == [s.q.tolist() for s in b.states]
+    never = StateSampler(c, min_distance=lambda q, t, m: -1.0).sample(0, 2, max_tries=20)
+    assert never.states == [] and never.tries == 20
