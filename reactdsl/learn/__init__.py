@@ -1,0 +1,7 @@
+"""Learning the high-level switching policy (paper Sections IV-B, V-A; DESIGN §4).
+
+``common/`` holds what is not specific to one algorithm (the transition data set, the
+spaces-only environment stub, checkpoints, determinism, logging, epoch callbacks), ``dqn/``
+the dueling double DQN built on Stable-Baselines3 and its offline training loop — the same
+split as ``stable_baselines3.common`` versus ``stable_baselines3.dqn``.
+"""

@@ -1,0 +1,21 @@
+"""Algorithm-independent pieces of the learning core (cf. ``stable_baselines3.common``)."""
+
+from .callbacks import EpochCallback, EpochStats
+from .checkpoint import atomic_write_bytes, atomic_write_json
+from .dataset import Transitions
+from .determinism import deterministic_torch, seed_everything
+from .logging import make_logger, tensorboard_available
+from .spaces_env import SpacesOnlyEnv
+
+__all__ = [
+    "EpochCallback",
+    "EpochStats",
+    "SpacesOnlyEnv",
+    "Transitions",
+    "atomic_write_bytes",
+    "atomic_write_json",
+    "deterministic_torch",
+    "make_logger",
+    "seed_everything",
+    "tensorboard_available",
+]

@@ -1,0 +1,39 @@
+"""Dueling double DQN on Stable-Baselines3, trained offline (cf. ``stable_baselines3.dqn``)."""
+
+from .double_dqn import DoubleDQN, StepResult, double_q_target
+from .network import (
+    DuelingDQNPolicy,
+    DuelingHead,
+    DuelingQNetwork,
+    ResidualBlock,
+    ResidualDuelingNet,
+    dueling_aggregate,
+)
+from .offline import (
+    OfflineConfig,
+    OfflineResult,
+    load_checkpoint,
+    make_model,
+    read_state,
+    train_offline,
+    update_target,
+)
+
+__all__ = [
+    "DoubleDQN",
+    "DuelingDQNPolicy",
+    "DuelingHead",
+    "DuelingQNetwork",
+    "OfflineConfig",
+    "OfflineResult",
+    "ResidualBlock",
+    "ResidualDuelingNet",
+    "StepResult",
+    "double_q_target",
+    "dueling_aggregate",
+    "load_checkpoint",
+    "make_model",
+    "read_state",
+    "train_offline",
+    "update_target",
+]
