@@ -105,5 +105,9 @@ start:
     right/panda_joint5: 0.0
     right/panda_joint6: 1.571
     right/panda_joint7: 0.785
+    # the cube upright at the centre of the left table (top at z = 0.15, cube 7 cm)
+    cube/x: -0.45
+    cube/y: -0.40
+    cube/z: 0.185
 goal:
   mode: {cube: on_right}

@@ -180,11 +180,18 @@ rules: {max_held: 1}
 
 start:
   mode: {door: closed, lever: closed, valve: closed}
-  # Nominal start: torso half up, head level. (The base starts at its pose above, x = y =
+  # Nominal start: torso half up, head level, arms folded. (The base starts at its pose above, x = y =
   # yaw = 0; start.q cannot name the planar base coordinates.)
   q:
     pr2/torso_lift_joint: 0.15
     pr2/head_pan_joint: 0.0
     pr2/head_tilt_joint: 0.3
+    # arms folded up beside the head (at 0 they stretch out through the closed door)
+    pr2/l_shoulder_pan_joint: 0.6
+    pr2/l_elbow_flex_joint: -1.8
+    pr2/l_wrist_flex_joint: -0.6
+    pr2/r_shoulder_pan_joint: -0.6
+    pr2/r_elbow_flex_joint: -1.8
+    pr2/r_wrist_flex_joint: -0.6
 goal:
   mode: {door: open, lever: open, valve: open}

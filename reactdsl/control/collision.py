@@ -9,7 +9,11 @@ witness points p_a on a, p_b on b (world frame, m) and the unit normal n from b 
 
 J_a is the Jacobian of the point of body a now at p_a (rigidly attached to a's joint),
 ``LOCAL_WORLD_ALIGNED``: ``v_a = J_a q̇``; a_a its classical acceleration. The controller adds
-the hard rows ``−J_d q̈ ≤ drift + Kp (d − margin) + Kd ḋ`` (``d̈ ≥ −Kp(d − m) − Kd ḋ``).
+the hard rows ``J_d q̈ + drift ≥ r`` with r from the braking barrier (``barrier.py``).
+
+With ``braking`` the broad phase is speed-aware: a pair's activation distance grows to
+``D + s²/(2 braking) + s Δ``, s = ‖v_ca − v_cb‖ + ‖ω_a‖ r_a + ‖ω_b‖ r_b (bounding-sphere centre
+velocities and radii; a bound on −ḋ), so a fast pair gets its row while it can still stop.
 
 How it is computed, per call (``rows``):
 
@@ -57,6 +61,7 @@ import pinocchio as pin
 from ..graph.collision_pairs import CollisionPlan
 from ..graph.modes import Mode, ModeGraph
 from ..world.assemble import World
+from .barrier import SPEED_HORIZON
 from .bounding_spheres import bounding_sphere
 from .moving_obstacle import FrameMotion, point_motion
 
@@ -72,6 +77,7 @@ class _ModePairs:
     ia: np.ndarray           # (P,) slot of geometry a in ``geoms``
     ib: np.ndarray           # (P,) slot of geometry b in ``geoms``
     radius_sum: np.ndarray   # (P,) r_a + r_b (m)
+    radius: np.ndarray       # (G,) bounding-sphere radius of each geometry (m)
     geoms: np.ndarray        # (G,) geometry indices the mode touches
     joint_slot: np.ndarray   # (G,) 1 + slot in ``joints`` of the geometry's joint (0: world)
     joints: list[int]        # joints carrying the mode's geometry (no universe)
@@ -137,6 +143,8 @@ class CollisionRows:
                            for a, b in zip(self._pair_a, self._pair_b, strict=True)]
         self.last_candidates = 0
         """Pairs that passed the bounding-sphere broad phase in the last ``rows`` call."""
+        self.last_speed: np.ndarray = _EMPTY
+        """Sphere-speed bound (m/s) of each of the mode's pairs in the last ``rows`` call."""
         self.last_pairs: np.ndarray = np.zeros(0, dtype=int)
         """Pair ids (into ``geometry.collisionPairs``) of the rows of the last ``rows`` call."""
 
@@ -164,7 +172,7 @@ class CollisionRows:
         ib = np.array([slot[b] for _, b in pairs], dtype=int)
         return _ModePairs(
             pair_ids=np.array([self._pair_id[p] for p in pairs], dtype=int), ia=ia, ib=ib,
-            radius_sum=radius[ia] + radius[ib] if pairs else _EMPTY, geoms=geoms,
+            radius_sum=radius[ia] + radius[ib] if pairs else _EMPTY, radius=radius, geoms=geoms,
             joint_slot=np.array([jslot.get(int(self._joint[g]), -1) + 1 for g in geoms],
                                 dtype=int),
             joints=joints,
@@ -186,12 +194,16 @@ class CollisionRows:
                 for k in self.last_pairs]
 
     # ---------------------------------------------------------------- per call
-    def rows(self, q: np.ndarray, qd: np.ndarray, t: float, mode: int | Mode
+    def rows(self, q: np.ndarray, qd: np.ndarray, t: float, mode: int | Mode, *,
+             braking: float | None = None
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(d (K,), J_d (K, nq), ḋ (K,), drift (K,))`` of the active pairs, in m, m/s, m/s².
 
         ``ḋ`` includes ∂d/∂t of moving obstacles (so ḋ ≠ J_d q̇ there); rows are ordered as
-        ``row_names()``.
+        ``row_names()``. With ``braking`` (m/s², > 0) a pair is also active while its
+        bounding spheres could reach the activation distance before stopping at that
+        deceleration: its activation distance becomes ``D + s²/(2 braking) + s Δ`` with s the
+        sphere-speed bound (``last_speed``, see the module docstring) and Δ = 0.02 s.
         """
         mp = self._mode_of(mode)
         nv = self.model.nv
@@ -221,18 +233,26 @@ class CollisionRows:
                 centers[i] = m.act(self._spheres[g][0])
         diff = centers[mp.ia] - centers[mp.ib]
         lower = np.sqrt(np.einsum("ij,ij->i", diff, diff)) - mp.radius_sum
-        near = np.flatnonzero(lower < self.activation_distance).tolist()
+        jac = data.J
+        va = self._mask @ (np.concatenate((jac, data.dJ)) * qd).T   # (nj, 12)
+        if braking is None:
+            act = np.full(len(lower), self.activation_distance)
+            self.last_speed = np.zeros(len(lower))
+        else:
+            speed = self._sphere_speed(mp, va, centers, states)
+            act = self.activation_distance + speed * (speed / (2.0 * braking) + SPEED_HORIZON)
+        near = np.flatnonzero(lower < act).tolist()
         self.last_candidates = len(near)
         # exact distances (coal via pinocchio; computeDistance clears the kept result)
         ids, dist, pts_a, pts_b, nrm, jas, jbs = [], [], [], [], [], [], []
-        act = self.activation_distance
+        act = act.tolist()
         info = self._pair_info
         pair_ids = mp.pair_list
         for k in near:
             pid = pair_ids[k]
             res = pin.computeDistance(gm, gd, pid)
             d = res.min_distance
-            if d < act:
+            if d < act[k]:
                 ids.append(pid)
                 dist.append(d)
                 pts_a.append(res.getNearestPoint1())
@@ -255,8 +275,6 @@ class CollisionRows:
         jab = np.array(jas + jbs)
         # spatial velocity V_j and velocity-product acceleration A_j of every joint (world
         # origin), then per witness point: F = [n; x × n] so that nᵀ J_x = s_j ∘ (Fᵀ J)
-        jac = data.J
-        va = self._mask @ (np.concatenate((jac, data.dJ)) * qd).T   # (nj, 12)
         vj = va[jab]
         w = vj[:, 3:6]
         xn = _cross(x, n2)
@@ -271,6 +289,29 @@ class CollisionRows:
         if states:
             self._moving_terms(states, x, n2, kk, dd, drift)
         return d, rows, dd, drift
+
+    def _sphere_speed(self, mp: _ModePairs, va: np.ndarray, centers: np.ndarray, states
+                      ) -> np.ndarray:
+        """Per pair, a bound on the speed of any point of a's sphere relative to any point of
+        b's: ``‖v_ca − v_cb‖ + ‖ω_a‖ r_a + ‖ω_b‖ r_b`` (m/s), hence on −ḋ."""
+        g = len(mp.geoms)
+        v = np.zeros((g, 3))
+        wn = np.zeros(g)
+        if mp.joints:
+            vs = va[[0] + mp.joints]               # row 0: universe (zero velocity)
+            vs[0] = 0.0
+            vg = vs[mp.joint_slot]
+            w = vg[:, 3:6]
+            v = vg[:, :3] + _cross(w, centers)
+            wn = np.sqrt(np.einsum("ij,ij->i", w, w))
+        for i, gi in mp.moving:
+            st = states[self._moving_local[gi][0]]
+            v[i] = point_motion(st, centers[i])[0]
+            wn[i] = float(np.sqrt(st[3] @ st[3]))
+        dv = v[mp.ia] - v[mp.ib]
+        self.last_speed = (np.sqrt(np.einsum("ij,ij->i", dv, dv)) + wn[mp.ia] * mp.radius[mp.ia]
+                           + wn[mp.ib] * mp.radius[mp.ib])
+        return self.last_speed
 
     def _moving_terms(self, states, x, n2, kk, dd, drift) -> None:
         """Add the moving obstacles' point velocity/acceleration to ḋ and the drift."""

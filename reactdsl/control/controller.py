@@ -5,19 +5,28 @@ mode σ, Kp = 1/τ², Kd = 2/τ, per step:
 
     hard, position rows of σ:   J q̈ (= or ≤) −Kp f − Kd ḟ − f̈₀
     hard, velocity rows of σ:   G q̈ (= or ≤) −g/τ − ġ₀
-    collision rows:            −J_d q̈ ≤ drift + e + Kp (d − margin) + Kd ḋ   (e: drift_observer)
+    collision rows:            −J_d q̈ ≤ drift + e − r_k   (d̈ ≥ r_k; e: drift_observer)
     box bounds on q̈:            joint position, velocity and acceleration limits (limits.py)
     soft target, equalities:    w_s ‖J' q̈ − b'‖²  (least squares: no slack, no row)
     soft target, inequalities:  J' q̈ − ε ≤ b',  ε ≥ 0,  cost w_s ‖ε‖²
     k_q':                       w_s ‖q̈_r + Kp (q_r − q'_r) + Kd q̇_r‖² on robot coordinates r
     regularisation:             w_a ‖q̈‖² + w_0 ‖q̈ + q̇/τ‖²  (soft zero velocity)
 
+r_k is the velocity-aware braking barrier of ``barrier.py``: close to the margin the critically
+damped d̈ ≥ −(d − m)/τ_c² − 2ḋ/τ_c (τ_c: ``collision.time_constant_s`` or τ), farther away a
+bound −ḋ ≤ √(2 a_k (d − m)) on the approach speed, with a_k half of the row's braking
+capacity Σ|J_d,i| a_i, so that the rows never ask more deceleration than a_k. Pairs are
+active inside ``activation_distance`` and, beyond it, while they could not stop before it
+(speed-aware broad phase, ``CollisionRows.rows(braking=...)``). A request above what the
+step's box can give the row alone, ĉ_k = Σ max(J_d lb, J_d ub) + drift, is lowered to
+0.95 ĉ_k (brake as hard as possible rather than fail).
+
 The target rows of a switch σ → σ' are the rows of σ' whose constraints σ lacks. When the QP
 fails, the controller brakes: first a QP with only the equality rows of σ and the box (so a
-held object stays held) and the collision rows softened by slacks of weight 10⁴, then, if
-that fails too, q̈ = clip(−q̇/τ) within the box. Collision rows may use their own time
-constant (``collision.time_constant_s``). It never
-returns NaN and reports what happened.
+held object stays held) and the collision rows softened by slacks of weight 10⁴ (solver
+``auto``: DAQP, then PIQP — PIQP alone reported some feasible held-cube QPs infeasible), then,
+if that fails too, q̈ = clip(−q̇/τ) within the box. It never returns NaN and reports what
+happened.
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiler import CompiledTask
+from .barrier import CAPACITY_RESERVE, BrakingBarrier
 from .collision import CollisionRows
 from .drift_observer import DriftObserver
 from .limits import AccelerationBounds
@@ -72,11 +82,14 @@ class Controller:
         self.bounds = AccelerationBounds.from_coordinates(compiled.world.coordinates)
         self.robot = np.array([c.owner != "object" for c in compiled.world.coordinates])
         self.solver = make_solver(solver or spec.solver)
-        self.brake_solver = make_solver("piqp")
+        self.brake_solver = make_solver("auto")
         spec_c = compiled.task.collision
         self.margin = spec_c.margin
         tau_c = spec_c.time_constant_s or self.tau
         self.kp_c, self.kd_c = 1.0 / tau_c**2, 2.0 / tau_c
+        self.barrier = BrakingBarrier(self.margin, spec_c.activation_distance, tau_c,
+                                      self.bounds.accel)
+        self.braking_act = self.barrier.activation_braking(compiled.world)
         if collisions is True:
             collisions = CollisionRows(compiled.world, compiled.collisions, compiled.graph,
                                        spec_c.margin, spec_c.activation_distance)
@@ -137,13 +150,22 @@ class Controller:
         min_d, coll = np.inf, 0
         coll_rows, coll_rhs = np.zeros((0, n)), np.zeros(0)
         if self.collisions is not None:
-            d, jd, dd, drift = self.collisions.rows(q, qd, t, mode)
+            d, jd, dd, drift = self.collisions.rows(q, qd, t, mode, braking=self.braking_act)
+            pairs = self.collisions.last_pairs
+            if len(d):
+                keep = self.barrier.active(d, jd, dd)
+                if not keep.all():
+                    d, jd, dd, drift, pairs = d[keep], jd[keep], dd[keep], drift[keep], \
+                        pairs[keep]
             coll = len(d)
             if coll:
                 min_d = float(np.min(d))
-                drift = drift + self.observer.correction(self.collisions.last_pairs, dd, t)
+                drift = drift + self.observer.correction(pairs, dd, t)
                 coll_rows = -jd
-                coll_rhs = drift + self.kp_c * (d - self.margin) + self.kd_c * dd
+                need = self.barrier.required(d, jd, dd)           # d̈ ≥ need
+                cap = np.maximum(jd * lb, jd * ub).sum(axis=1) + drift
+                need = np.minimum(need, cap - CAPACITY_RESERVE * np.abs(cap))
+                coll_rhs = drift - need
                 c_rows = np.vstack([c_rows, coll_rows])
                 c_rhs = np.concatenate([c_rhs, coll_rhs])
         m_rows, m_rhs, d_rows, d_rhs = self._target(mode, target, q, qd, t)
@@ -164,7 +186,7 @@ class Controller:
         rows = (a_rows.shape[0] + c_rows.shape[0], m_rows.shape[0] + k)
         if coll:
             x = sol.x[:n] if sol.ok else np.zeros(n)
-            self.observer.predicted(self.collisions.last_pairs, -coll_rows @ x + drift)
+            self.observer.predicted(pairs, -coll_rows @ x + drift)
         if sol.ok:
             return StepResult(sol.x[:n].copy(), "solved", sol.backend, rows[0], rows[1],
                               coll, min_d)

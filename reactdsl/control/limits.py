@@ -3,8 +3,13 @@
 For coordinate i with position limits [l, u], velocity bound v and acceleration bound a,
 and the critically damped gains Kp = 1/τ², Kd = 2/τ:
 
-- position (second order, like every ``f ≤ 0`` row): ``q̈ ≤ −Kp (q − u) − Kd q̇`` and
-  ``q̈ ≥ −Kp (q − l) − Kd q̇``;
+- position: the braking barrier of ``barrier.braking_barrier`` on the distance to the limit,
+  e = u − q (upper) and e = q − l (lower), with design deceleration β_q a
+  (β_q = ``LIMIT_BRAKING_FRACTION``) and time constant τ: ``q̈ ≤ −r(u − q, −q̇)`` and
+  ``q̈ ≥ r(q − l, q̇)``. Within ~β_q a τ²/2 of the limit, and beyond it, this is the critically
+  damped ``q̈ ≤ −Kp (q − u) − Kd q̇`` (Kp = 1/τ², Kd = 2/τ); farther away it bounds the speed
+  towards the limit by √(2 β_q a e) instead of asking a deceleration ∝ q̇ that the
+  acceleration bound cannot give (a joint at 1.5 rad/s overshot its limit by 0.1 rad);
 - velocity (first order, paper eq. 2): ``q̈ ≤ (v − q̇)/τ`` and ``q̈ ≥ (−v − q̇)/τ``;
 - acceleration: ``−a ≤ q̈ ≤ a``.
 
@@ -20,6 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..world.coordinates import Coordinate
+from .barrier import braking_barrier
+
+LIMIT_BRAKING_FRACTION = 0.7
+"""β_q: share of a joint's acceleration bound its position-limit barrier is designed for."""
 
 
 @dataclass(frozen=True)
@@ -46,8 +55,9 @@ class AccelerationBounds:
         with np.errstate(invalid="ignore"):
             ub = np.minimum(self.accel, (self.velocity - qd) / tau)
             lb = np.maximum(-self.accel, (-self.velocity - qd) / tau)
-            pos_ub = np.where(self.bounded, -kp * (q - self.upper) - kd * qd, np.inf)
-            pos_lb = np.where(self.bounded, -kp * (q - self.lower) - kd * qd, -np.inf)
+            a = LIMIT_BRAKING_FRACTION * self.accel
+            pos_ub = np.where(self.bounded, -braking_barrier(self.upper - q, -qd, a, tau), np.inf)
+            pos_lb = np.where(self.bounded, braking_barrier(q - self.lower, qd, a, tau), -np.inf)
         ub = np.minimum(ub, pos_ub)
         lb = np.maximum(lb, pos_lb)
         crossed = lb > ub

@@ -11,6 +11,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..world.rest_pose import region_centre, surface_rest
 from .modes import ModeGraph
 from .selector import selects
 from .stack import ConstraintLibrary
@@ -43,16 +44,20 @@ def check_selectors(sw: SymbolicWorld, graph: ModeGraph) -> None:
 
 
 def nominal_start(sw: SymbolicWorld) -> np.ndarray:
-    """Neutral configuration with ``start.q`` applied and discrete start placements set."""
+    """Neutral configuration with the start placements applied — a discrete value, or the
+    middle of a surface region — and then ``start.q``, which wins."""
     world = sw.world
     q = world.neutral()
-    for name, value in world.task.start.q.items():
-        q[world.index(name)] = value
     objects = {o.name: o for o in world.task.objects}
     for obj, state in world.task.start.mode.items():
         pl = objects[obj].placements.get(state)
         if pl is not None and pl.kind == "q":
             q[world.index(obj)] = pl.q[0]
+        elif pl is not None and pl.kind == "surface":
+            i = world.index(f"{obj}/x")
+            q[i:i + 6] = surface_rest(world.frames, objects[obj], pl, *region_centre(pl))
+    for name, value in world.task.start.q.items():
+        q[world.index(name)] = value
     return q
 
 

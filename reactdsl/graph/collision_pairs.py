@@ -4,10 +4,11 @@ Bodies are robot links ('robot/link'), objects and obstacles (anything with geom
 Checked pairs: links of different robots, links × objects, links × obstacles, objects ×
 objects, objects × obstacles; a robot's own links only with ``collision.self_collision``
 (never adjacent links). ``collision.exclude`` removes pairs and ``collision.include`` adds
-them in every mode. Per mode, pairs in contact are dropped: a held object and its gripper's
-link plus the grasp's ``contacts``; a placed object and its placement's ``support``; a placed
-object and the touching bodies of every free gripper that has a grasp on it (the approach to
-a grasp, and the retreat after a release, happen in contact).
+them in every mode. Per mode, pairs that are or are about to be in contact are dropped: a
+held object and its gripper's link plus the grasp's ``contacts``; a placed object and its
+placement's ``support``; a held object and the supports of all its placements (placing ends
+in contact); any object and the touching bodies of every free gripper that has a grasp on it
+(a pick, the second hand of a handover and the retreat after a release happen in contact).
 """
 
 from __future__ import annotations
@@ -60,11 +61,15 @@ class CollisionPlan:
                 for g in world.task.grasps:
                     if g.label in state:
                         drop |= {_pair(obj, b) for b in self.touching(world, g)}
-                continue
-            for ref in objects[obj].placements[state].support:
-                drop |= {_pair(obj, b) for b in self.expand(ref)}
-            # a free gripper may touch what it is about to grasp: the approach to a grasp
-            # ends in contact, which a margin would forbid
+                # a held object may touch where it can be put down: placing ends in contact
+                for pl in objects[obj].placements.values():
+                    for ref in pl.support:
+                        drop |= {_pair(obj, b) for b in self.expand(ref)}
+            else:
+                for ref in objects[obj].placements[state].support:
+                    drop |= {_pair(obj, b) for b in self.expand(ref)}
+            # a free gripper may touch what it can grasp: the approach to a grasp (a pick
+            # or the second hand of a handover) ends in contact, which a margin would forbid
             for g in world.task.grasps:
                 if g.object == obj and g.gripper not in busy:
                     drop |= {_pair(obj, b) for b in self.touching(world, g)}

@@ -18,11 +18,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from ..compiler import CompiledTask
 from ..control.rows import ModeRows
-from ..world.transforms import se3
+from ..world.rest_pose import surface_rest
 from .state import State
 
 Distance = Callable[[np.ndarray, float, int], float]
@@ -74,22 +73,12 @@ class StateSampler:
         return q
 
     def _on_surface(self, o, pl, rng) -> np.ndarray:
-        """Free-object coordinates (x, y, z, yaw, pitch, roll) resting on the surface."""
-        ps, rs = self.world.frames.pose_at(pl.surface, self.t) if pl.surface != "world" else (
-            np.zeros(3), np.eye(3))
+        """Free-object coordinates resting at a random point of the surface region."""
         reg = pl.region
         x = rng.uniform(*reg.x) if reg.x else 0.0
         y = rng.uniform(*reg.y) if reg.y else 0.0
         yaw = rng.uniform(*reg.yaw) if reg.yaw else rng.uniform(-math.pi, math.pi)
-        rest = pin.SE3(rs, ps) * pin.SE3(pin.rpy.rpyToMatrix(0, 0, yaw),
-                                         np.array([x, y, 0.0])) * se3(pl.offset)
-        joint = pin.SE3.Identity()
-        if o.joint.parent != "world":
-            pp, rp = self.world.frames.pose_at(o.joint.parent, 0.0)
-            joint = pin.SE3(rp, pp)
-        local = (joint * se3(o.joint)).inverse() * rest
-        r, p, yw = pin.rpy.matrixToRpy(local.rotation)
-        return np.array([*local.translation, yw, p, r])
+        return surface_rest(self.world.frames, o, pl, x, y, yaw, self.t)
 
     def project(self, mode: int, q: np.ndarray, *, iters: int = 100, tol: float = 1e-6
                 ) -> np.ndarray | None:

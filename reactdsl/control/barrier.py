@@ -1,0 +1,110 @@
+"""Velocity-aware collision barrier: what a collision row asks of d̈ (DESIGN §3, issue 4).
+
+The critically damped row ``d̈ ≥ −(d − m)/τ² − 2ḋ/τ`` asks for a deceleration that grows
+linearly with the approach speed, while what the arm can deliver along the normal is
+bounded; a pair entering the activation distance at 1.5 m/s needs far more than the box
+bounds give, the QP fails and the bodies penetrate. This module replaces it by a barrier on
+the approach speed that the braking capacity can always honour (a control barrier function
+with a braking-distance profile).
+
+Notation, per active pair k: e = d − m (distance above the margin, m), ḋ (m/s), J_d (1 × nq),
+a the joint acceleration bounds, τ_b the collision time constant (``collision.time_constant_s``
+or the controller's τ).
+
+Braking capacity and design deceleration::
+
+    c_k = Σ_i |J_d,ki| a_i          (the largest d̈ the box |q̈| ≤ a can give the row alone)
+    a_k = β c_k,   β = BRAKING_FRACTION
+
+so the rows of several pairs, the mode's hard rows and the drift share the rest.
+
+Speed profile and barrier. With δ = a_k τ_b² / 2,
+
+    φ(e) = √(2 a_k (e + δ)) − √(2 a_k δ)   (e ≥ 0),      φ(e) = e / τ_b   (e < 0)
+    h    = ḋ + φ(e) ≥ 0                                 (approach speed −ḋ ≤ φ(e))
+
+φ is C¹ (φ'(0) = 1/τ_b): near the margin (e ≪ δ) it is the first-order profile ḋ ≥ −e/τ_b,
+far from it the braking-distance profile −ḋ ≤ √(2 a_k e) of a body that decelerates at a_k.
+The row asks ḣ ≥ −λ h with λ = 1/τ_b:
+
+    d̈ ≥ r_k = −λ (ḋ + φ(e)) − φ'(e) ḋ,      φ'(e) = a_k / √(2 a_k (e + δ))  (e ≥ 0), 1/τ_b
+
+- For e < 0 (and, to first order, for 0 ≤ e ≪ δ) r_k = −e/τ_b² − 2ḋ/τ_b: the old critically
+  damped row, so close to the margin nothing changes.
+- On the boundary h = 0 the row asks r_k = φ'(e) φ(e) ≤ a_k: never more than the design
+  deceleration, however fast the pair approaches — the set h ≥ 0 is kept by a bounded
+  deceleration, so the rows stay feasible (invariance of {h ≥ 0} when a_k is available).
+- Inside (h > 0) the row is looser than the old one when moving fast far away.
+
+Activation. A pair must have a row as soon as it could need braking: besides ``e < D − m``
+(D: ``activation_distance``), a row is active while its stopping distance reaches the
+activation zone, ``e < D − m + ḋ⁻²/(2 a_k) + ḋ⁻ Δ`` (ḋ⁻ = max(−ḋ, 0), Δ = SPEED_HORIZON).
+Before any exact distance, ``CollisionRows.rows(braking=a_act)`` widens the broad phase per
+pair with a bound s on the relative speed of the two bounding spheres,
+``D + s²/(2 a_act) + s Δ``, a_act = ``activation_braking`` (a lower bound of a_k over the
+task's links: β × median joint acceleration bound × LEVER_ARM; a pair whose a_k is
+lower may activate late, the feasibility clip then brakes as hard as the box allows).
+
+Feasibility clip (in the controller). With the actual box [lb, ub] of this step, the row
+alone can reach at most ``ĉ_k = Σ max(J_d,ki lb_i, J_d,ki ub_i) + drift_k``; a request above it
+(a late activation, a drift spike) is lowered to ``ĉ_k − CAPACITY_RESERVE |ĉ_k|``: brake
+nearly as hard as the box allows instead of failing the QP.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..world.assemble import World
+
+BRAKING_FRACTION = 0.5
+"""β: share of a row's braking capacity the speed profile is designed for."""
+LEVER_ARM = 0.5
+"""m: distance of a collision point from the joint axes assumed for a_act."""
+SPEED_HORIZON = 0.02
+"""Δ (s): slack of the activation tests, in seconds of approach speed."""
+CAPACITY_RESERVE = 0.05
+"""Share of the step's capacity ĉ_k kept free when a request is clipped to it."""
+MIN_BRAKING = 1e-3
+"""m/s²: floor of a_k (a row whose Jacobian vanishes)."""
+
+
+class BrakingBarrier:
+    def __init__(self, margin: float, activation_distance: float, tau: float,
+                 accel: np.ndarray, *, fraction: float = BRAKING_FRACTION):
+        self.margin = float(margin)
+        self.zone = float(activation_distance) - float(margin)
+        self.tau = float(tau)
+        self.lam = 1.0 / self.tau
+        self.accel = np.asarray(accel, dtype=float)
+        self.fraction = float(fraction)
+
+    def activation_braking(self, world: World) -> float:
+        """a_act (m/s²) for the broad phase: β × median joint acceleration bound × LEVER_ARM
+        (the median: one slow joint, a PR2 torso at 0.1 m/s², must not activate every pair)."""
+        return self.fraction * float(np.median(self.accel)) * LEVER_ARM
+
+    def design(self, jd: np.ndarray) -> np.ndarray:
+        """a_k = β Σ |J_d,ki| a_i (m/s²)."""
+        return np.maximum(self.fraction * (np.abs(jd) @ self.accel), MIN_BRAKING)
+
+    def active(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray) -> np.ndarray:
+        """Which rows are active: inside the zone, or could brake into it."""
+        e = d - self.margin
+        v = np.maximum(-dd, 0.0)
+        return e < self.zone + v * (v / (2.0 * self.design(jd)) + SPEED_HORIZON)
+
+    def required(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray) -> np.ndarray:
+        """r_k (m/s²): the rows ask d̈ ≥ r_k."""
+        return braking_barrier(d - self.margin, dd, self.design(jd), self.tau)
+
+
+def braking_barrier(e: np.ndarray, ed: np.ndarray, a: np.ndarray | float, tau: float
+                    ) -> np.ndarray:
+    """r with ``ë ≥ r`` keeping ``ė + φ(e) ≥ 0`` (module docstring; e, ė, a elementwise)."""
+    delta = 0.5 * a * tau**2
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(2.0 * a * (np.maximum(e, 0.0) + delta))
+        phi = np.where(e >= 0.0, root - np.sqrt(2.0 * a * delta), e / tau)
+        dphi = np.where(e >= 0.0, a / root, 1.0 / tau)
+    return -(ed + phi) / tau - dphi * ed
