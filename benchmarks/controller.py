@@ -30,9 +30,9 @@ import numpy as np
 from reactdsl.compiler import _functions, compile_task, mode_function_name
 from reactdsl.control.controller import Controller
 from reactdsl.control.qp.piqp_backend import PiqpSolver
+from reactdsl.control.targets import ConfigTarget, ModeTarget
 from reactdsl.graph.checks import nominal_start
 from reactdsl.sim.safety import random_targets
-from reactdsl.control.targets import ConfigTarget, ModeTarget
 from reactdsl.sim.simulator import Simulator
 from reactdsl.sim.state import State
 

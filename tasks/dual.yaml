@@ -24,7 +24,9 @@ robots:
                panda_joint5, panda_joint6, panda_joint7]
       # the gripper is not a degree of freedom of the task: fingers fixed fully open (8 cm)
       locked: {panda_finger_joint1: 0.04, panda_finger_joint2: 0.04}
-      limits: {acceleration: 4.0}              # velocity limits come from the URDF
+      # slower than the URDF's 2.2-2.6 rad/s: at 200 Hz the constraints' third-order terms
+      # (~|q̇|³) are what keeps a held cube off its grasp pose, and they shrink with speed
+      limits: {velocity: 1.5, acceleration: 4.0}
     grippers:
       # panda_hand_tcp: between the finger tips, z = approach direction, fingers close along y
       - {name: hand, frame: panda_hand_tcp}

@@ -95,6 +95,8 @@ class Controller:
                                        spec_c.margin, spec_c.activation_distance)
         self.collisions = collisions or None
         self.observer = DriftObserver()
+        self.dt = 1.0 / spec.rate_hz
+        self._last: tuple[float, np.ndarray] | None = None
         self._fns = [compiled.mode_function(k) for k in range(len(compiled.graph.modes))]
         self._t = np.zeros(1)
 
@@ -141,12 +143,35 @@ class Controller:
         return m_rows, m_rhs, d_rows, d_rhs
 
     # ---- one step ------------------------------------------------------------------------
+    def _midpoint(self, q: np.ndarray, qd: np.ndarray, t: float):
+        """The state half a control period ahead, with the previous step's q̈.
+
+        q̈ is held over a period Δt, so rows evaluated at the start of it leave an error of
+        order Δt·f⃛ per step, which the damped dynamics settle at ~Δt·f⃛/(6 Kp) — about 1 mm
+        for an arm at 1.5 rad/s at 200 Hz. Evaluating the constraint rows at the midpoint
+        makes the held q̈ right on average over the period (second order in Δt). After a
+        jump of the state (a new episode, a disturbance) the previous q̈ is not used."""
+        last = self._last
+        if last is None or not 0.0 < t - last[0] <= 1.5 * self.dt:
+            qdd = np.zeros_like(qd)
+        else:
+            qdd = last[1]
+        h = 0.5 * self.dt
+        return q + h * qd + 0.5 * h * h * qdd, qd + h * qdd, t + h
+
     def step(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
              ) -> StepResult:
         """q̈ for the current mode and target at state (q, q̇, t)."""
+        res = self._step(mode, target, q, qd, t)
+        self._last = (t, res.qdd)
+        return res
+
+    def _step(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
+              ) -> StepResult:
         n = self.nq
         lb, ub = self.bounds.box(q, qd, self.kp, self.kd, self.tau)
-        a_rows, a_rhs, c_rows, c_rhs = self._hard(mode, q, qd, t)
+        qm, qdm, tm = self._midpoint(q, qd, t)
+        a_rows, a_rhs, c_rows, c_rhs = self._hard(mode, qm, qdm, tm)
         min_d, coll = np.inf, 0
         coll_rows, coll_rhs = np.zeros((0, n)), np.zeros(0)
         if self.collisions is not None:
@@ -168,7 +193,7 @@ class Controller:
                 coll_rhs = drift - need
                 c_rows = np.vstack([c_rows, coll_rows])
                 c_rhs = np.concatenate([c_rhs, coll_rhs])
-        m_rows, m_rhs, d_rows, d_rhs = self._target(mode, target, q, qd, t)
+        m_rows, m_rhs, d_rows, d_rhs = self._target(mode, target, qm, qdm, tm)
         k = d_rows.shape[0]
         # cost: w_a‖q̈‖² + w_0‖q̈ + q̇/τ‖² + w_s‖M q̈ − m‖² + w_s‖ε‖²  (½xᵀHx + gᵀx form)
         h = np.zeros((n + k, n + k))

@@ -9,14 +9,16 @@ import casadi as ca
 
 from ..spec.loops import Loop
 from .constraint import Constraint
-from .rotations import vee_error
+from .rotations import not_flipped, vee_error
 from .symbols import SymbolicWorld
 
 
-def loop_constraint(sw: SymbolicWorld, loop: Loop, index: int) -> Constraint:
+def loop_constraints(sw: SymbolicWorld, loop: Loop, index: int) -> list[Constraint]:
     pa, ra = sw.pose(loop.a)
     pb, rb = sw.pose(loop.b)
-    expr = pa - pb
-    if loop.type == "frame":
-        expr = ca.vertcat(expr, vee_error(ra.T @ rb))
-    return Constraint(loop.name or f"loop{index}", expr, True, source="loop")
+    name = loop.name or f"loop{index}"
+    if loop.type == "point":
+        return [Constraint(name, pa - pb, True, source="loop")]
+    e = ra.T @ rb
+    return [Constraint(name, ca.vertcat(pa - pb, vee_error(e)), True, source="loop"),
+            Constraint(f"{name}/not_flipped", not_flipped(e), False, source="loop")]

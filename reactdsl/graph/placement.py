@@ -19,7 +19,7 @@ import numpy as np
 from ..spec.objects import ObjectSpec, Placement
 from ..world.transforms import se3
 from .constraint import Constraint
-from .rotations import relative, vee_error
+from .rotations import not_flipped, relative, vee_error
 from .symbols import SymbolicWorld
 
 
@@ -43,15 +43,18 @@ def placement_constraints(sw: SymbolicWorld, obj: ObjectSpec, name: str, pl: Pla
         m = se3(pl.pose)
         pt = pp + rp @ sw.constant(m.translation)
         rt = rp @ sw.constant(m.rotation)
-        expr = ca.vertcat(po - pt, vee_error(rt.T @ ro))
-        return [Constraint(tag, expr, True, source="placement")]
+        e = rt.T @ ro
+        return [Constraint(tag, ca.vertcat(po - pt, vee_error(e)), True, source="placement"),
+                Constraint(f"{tag}/not_flipped", not_flipped(e), False, source="placement")]
     off = se3(pl.offset).inverse()
     p_rest = po + ro @ sw.constant(off.translation)
     r_rest = ro @ sw.constant(off.rotation)
     ps, rs = sw.pose(pl.surface)
     pa, ra = relative(ps, rs, p_rest, r_rest)
     out = [Constraint(f"{tag}/contact", ca.vertcat(pa[2], ra[0, 2], ra[1, 2]), True,
-                      source="placement")]
+                      source="placement"),
+           # R_A[2,2] = −1 also zeroes the tilt rows: the object upside down on the surface
+           Constraint(f"{tag}/upright", -ra[2, 2], False, source="placement")]
     yaw = ca.atan2(ra[1, 0], ra[0, 0])
     region = [*_range_rows(pa[0], pl.region.x), *_range_rows(pa[1], pl.region.y),
               *_range_rows(yaw, pl.region.yaw)]

@@ -13,7 +13,7 @@ from .constraint import Constraint
 from .extra import extra_constraints
 from .grasp import grasp_constraints
 from .limits import position_limits, velocity_limits
-from .loop import loop_constraint
+from .loop import loop_constraints
 from .modes import Mode, ModeGraph
 from .placement import placement_constraints
 from .selector import selects
@@ -51,7 +51,8 @@ def build_library(sw: SymbolicWorld, graph: ModeGraph) -> ConstraintLibrary:
     task = sw.world.task
     lib = ConstraintLibrary()
     always = lib.add([position_limits(sw), velocity_limits(sw)])
-    always += lib.add([loop_constraint(sw, lp, i) for i, lp in enumerate(task.loops)])
+    for i, lp in enumerate(task.loops):
+        always += lib.add(loop_constraints(sw, lp, i))
     extras = [(c, lib.add(extra_constraints(sw, c, c.name))) for c in task.constraints]
     objects = {o.name: o for o in task.objects}
     grasps = {g.label: g for g in task.grasps}

@@ -1,7 +1,8 @@
 """The simulator: integrates q̈ from the controller at the task's rate and tracks the mode.
 
-Integration is semi-implicit Euler at Δt = 1/rate_hz (200 Hz by default): q̇ ← q̇ + q̈ Δt,
-q ← q + q̇ Δt, t ← t + Δt — the plain double integration of the paper. A non-finite q̈ is
+Integration is exact for the acceleration held over a step of Δt = 1/rate_hz (200 Hz by
+default): q ← q + q̇ Δt + ½ q̈ Δt², q̇ ← q̇ + q̈ Δt, t ← t + Δt — the plain double integration
+of the paper (no O(Δt²) drift of the constraints from the integrator itself). A non-finite q̈ is
 never integrated (the controller cannot return one; this guards the invariant). With a
 mode target, after each step the tracked mode switches to the target once its constraints
 hold (``tracking.holds``), or if the target mode is not a neighbour of the current one in
@@ -58,8 +59,8 @@ class Simulator:
         s = self.state
         res = self.controller.step(s.mode, target, s.q, s.qd, s.t)
         qdd = res.qdd if np.all(np.isfinite(res.qdd)) else np.zeros_like(s.qd)
+        s.q = s.q + s.qd * self.dt + (0.5 * self.dt**2) * qdd
         s.qd = s.qd + qdd * self.dt
-        s.q = s.q + s.qd * self.dt
         s.t += self.dt
         self.events.steps += 1
         self.events.braked += res.status == "braked"

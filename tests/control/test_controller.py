@@ -26,7 +26,9 @@ def test_hard_equality_rows_follow_the_damped_dynamics(lever_compiled) -> None:
     grasp = next(m.index for m in c.graph.modes if m.held())
     res = ctl.step(c.graph.start, ModeTarget(grasp), q, qd, 0.0)
     assert res.status == "solved"
-    f, jac, fd, fdd0, *_ = (np.asarray(x).copy() for x in ctl.evaluate(c.graph.start, q, qd, 0.0))
+    # rows are evaluated half a period ahead (no previous q̈ on a first step)
+    qm, qdm, tm = q + 0.5 * ctl.dt * qd, qd, 0.5 * ctl.dt
+    f, jac, fd, fdd0, *_ = (np.asarray(x).copy() for x in ctl.evaluate(c.graph.start, qm, qdm, tm))
     eq = ctl.rows.position[c.graph.start].equality
     achieved = (jac @ res.qdd + fdd0.ravel())[eq]
     wanted = (-ctl.kp * f.ravel() - ctl.kd * fd.ravel())[eq]

@@ -30,7 +30,7 @@ TASKS = ["lever", "dual", "pr2", "delta"] if FULL else list(REDUCED)
 # held cube's equality rows and the box bounds on q̈ become infeasible together (even the brake
 # QP fails, the controller clips, rows drift by up to ~2e-2). Distances and limits are still
 # asserted there.
-HARD_ROWS_EXEMPT = {"dual": {2, 3, 4}}
+HARD_ROWS_EXEMPT: dict[str, set[int]] = {}
 
 
 def _states(c, checker, n: int):

@@ -13,7 +13,7 @@ from ...spec.common import PoseFields
 from ...spec.constraints import OrientationConstraint
 from ...world.transforms import rotation
 from ..constraint import Constraint
-from ..rotations import cos_angle, relative, vee_error
+from ..rotations import cos_angle, not_flipped, relative, vee_error
 from ..symbols import SymbolicWorld
 
 
@@ -22,6 +22,8 @@ def orientation(sw: SymbolicWorld, c: OrientationConstraint, name: str) -> list[
     target = rotation(PoseFields(rpy=c.rpy, quat=c.quat).rotation_rpy())
     e = sw.constant(np.asarray(target)).T @ r
     if c.max_angle == 0:
-        return [Constraint(name, vee_error(e), True, source="constraint:orientation")]
+        return [Constraint(name, vee_error(e), True, source="constraint:orientation"),
+                Constraint(f"{name}/not_flipped", not_flipped(e), False,
+                           source="constraint:orientation")]
     return [Constraint(name, math.cos(c.max_angle) - cos_angle(e), False,
                        source="constraint:orientation")]
