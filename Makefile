@@ -21,6 +21,7 @@ demo: install
 	$(BIN)/reactdsl info $(TASK)
 	$(BIN)/reactdsl compile $(TASK)
 	$(BIN)/reactdsl graph $(TASK) -o build/$(basename $(notdir $(TASK)))/graph.png
+	$(BIN)/python examples/solve_lever.py $(TASK)
 
 test: install
 	$(BIN)/python -m pytest -q
