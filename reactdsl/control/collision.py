@@ -141,6 +141,11 @@ class CollisionRows:
         self._pair_b = np.array([p.second for p in self.geometry.collisionPairs], dtype=int)
         self._pair_info = [(int(self._joint[a]), int(self._joint[b]))
                            for a, b in zip(self._pair_a, self._pair_b, strict=True)]
+        self._pair_geoms = [(int(a), int(b)) for a, b in zip(self._pair_a, self._pair_b,
+                                                             strict=True)]
+        self._curvature = np.array([curvature_radius(go.geometry, r)
+                                    for go, (_c, r) in zip(self.geometry.geometryObjects,
+                                                           self._spheres, strict=True)])
         self.last_candidates = 0
         """Pairs that passed the bounding-sphere broad phase in the last ``rows`` call."""
         self.last_speed: np.ndarray = _EMPTY
@@ -285,6 +290,11 @@ class CollisionRows:
         vx = vj[:, :3] + _cross(w, x)
         acc = np.einsum("ij,ij->i", f, vj[:, 6:]) + np.einsum("ij,ij->i", n2, _cross(w, vx))
         drift = acc[:kk] - acc[kk:]
+        # witness points slide over curved surfaces: a rigid point on a surface of
+        # curvature radius ρ overestimates d̈ by ρ |ω × n|² (exact for spheres)
+        geo = np.array([self._pair_geoms[pid] for pid in ids]).T.reshape(-1)
+        drift -= (self._curvature[geo] * np.einsum("ij,ij->i", c := _cross(w, n2), c)
+                  ).reshape(2, kk).sum(axis=0)
         dd = rows @ qd
         if states:
             self._moving_terms(states, x, n2, kk, dd, drift)
@@ -344,6 +354,23 @@ class CollisionRows:
 
 _I1 = np.array([1, 2, 0])
 _I2 = np.array([2, 0, 1])
+
+
+def curvature_radius(shape: coal.CollisionGeometry, bounding_radius: float) -> float:
+    """A bound on the curvature radius at a witness point of the shape (m): the radius of
+    spheres, capsules and cylinders, 0 for boxes (flat faces; at edges and corners the
+    witness point stays put), and for convex hulls of meshes half their smallest local
+    extent (a link is roughly a cylinder of that radius)."""
+    if isinstance(shape, coal.Sphere | coal.Capsule | coal.Cylinder):
+        return float(shape.radius)
+    if isinstance(shape, coal.Box):
+        return 0.0
+    try:
+        shape.computeLocalAABB()
+        box = shape.aabb_local
+        return 0.5 * float(np.min(box.max_ - box.min_))
+    except (AttributeError, RuntimeError):
+        return 0.5 * bounding_radius
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
