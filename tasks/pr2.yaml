@@ -78,19 +78,19 @@ objects:
             velocity: 1.0}
     geometry:
       - {box: [0.02, 0.84, 0.70], xyz: [-0.01, -0.42, 0.35]}          # the panel
-      - {cylinder: [0.012, 0.16], xyz: [-0.06, -0.76, 0.35]}          # vertical handle bar
-      - {box: [0.05, 0.015, 0.015], xyz: [-0.035, -0.76, 0.42]}       # bar standoffs
-      - {box: [0.05, 0.015, 0.015], xyz: [-0.035, -0.76, 0.28]}
+      - {cylinder: [0.012, 0.16], xyz: [-0.06, -0.68, 0.35]}          # vertical handle bar
+      - {box: [0.05, 0.015, 0.015], xyz: [-0.035, -0.68, 0.42]}       # bar standoffs
+      - {box: [0.05, 0.015, 0.015], xyz: [-0.035, -0.68, 0.28]}
     handles:
       # on the bar, x into the door (approach), y across the bar (finger closing direction)
-      - {name: grip, xyz: [-0.06, -0.76, 0.35]}
+      - {name: grip, xyz: [-0.06, -0.68, 0.35]}
     placements:
       closed: {q: [0.0]}
-      open: {q: [-1.2]}            # 69 deg: the handle stays within reach of the right arm
+      open: {q: [-1.6]}            # 92 deg: the panel clears the front (the lever is reachable)
   - name: lever
     # pivot on the back wall, turning about y; the stick points at the robot (-x) and tilts
     # down (closed) or up (open)
-    joint: {type: revolute, xyz: [1.29, 0.2, 0.85], axis: [0, 1, 0], limits: [-0.8, 0.8],
+    joint: {type: revolute, xyz: [1.29, 0.2, 0.95], axis: [0, 1, 0], limits: [-0.8, 0.8],
             velocity: 1.0}
     geometry:
       - {box: [0.25, 0.025, 0.025], xyz: [-0.125, 0, 0]}

@@ -37,12 +37,18 @@ Approximations and conventions:
   a point-like feature against a fixed flat face; the error is of order
   curvature × relative speed² (e.g. ``r (|ω|² − (ω·n)²)`` for a sphere of radius r spinning at
   ω against a static face). ḋ and J_d are exact to first order away from feature switches.
-- Meshes (coal BVH models) are replaced by their convex hulls (``convex_meshes=True``,
-  default): conservative (the hull contains the mesh), ~100× cheaper, and GJK/EPA gives a true
-  signed distance with a normal when they penetrate. With ``convex_meshes=False`` the BVH is
-  queried as is; coal then reports 0 or a small negative value when triangles overlap, and
-  the normal may be missing (we fall back to the witness points, then the bounding-sphere
-  centres, for n).
+- Meshes (coal BVH models) are replaced by conservative fitted capsules
+  (``link_shapes="capsule"``, default; ``capsule_fit``): a smooth surface, so the closest
+  feature never jumps between hull vertices (with hulls, ḋ jumped e.g. from −0.067 to
+  −0.354 m/s within 20 ms when a UR5 upper arm turned against a box, which the velocity
+  barrier cannot anticipate). The capsule contains the hull, so it is fatter than the mesh
+  (e.g. the UR5 upper arm, a 0.12 × 0.13 × 0.55 m box: radius 0.086 m, segment 0.43 m).
+  With ``link_shapes="hull"`` meshes are replaced by their convex hulls
+  (``convex_meshes=True``): conservative (the hull contains the mesh), ~100× cheaper than the
+  BVH, and GJK/EPA gives a true signed distance with a normal when they penetrate. With
+  ``convex_meshes=False`` the BVH is queried as is; coal then reports 0 or a small negative
+  value when triangles overlap, and the normal may be missing (we fall back to the witness
+  points, then the bounding-sphere centres, for n).
 - Penetration (d < 0) is returned as is, with coal's EPA normal (still from b to a), so the
   damped row pushes the bodies apart (d̈ ≥ −Kp (d − m) − Kd ḋ > 0 for d < m, ḋ ≈ 0).
 - Obstacles on moving frames: their placement is set from the frame's pose at t before the
@@ -63,6 +69,7 @@ from ..graph.modes import Mode, ModeGraph
 from ..world.assemble import World
 from .barrier import SPEED_HORIZON
 from .bounding_spheres import bounding_sphere
+from .capsule_fit import capsule_of
 from .moving_obstacle import FrameMotion, point_motion
 
 _EMPTY = np.zeros(0)
@@ -91,11 +98,15 @@ class CollisionRows:
 
     ``world``: the assembled task; ``collisions``: its ``CollisionPlan``; ``graph``: the
     ``ModeGraph`` (modes by index); ``margin`` (m) is kept for the controller;
-    ``activation_distance`` (m): pairs at or beyond it give no row.
+    ``activation_distance`` (m): pairs at or beyond it give no row; ``link_shapes``:
+    ``"capsule"`` (default) replaces every mesh by a fitted capsule containing it
+    (``capsule_fit``), ``"hull"`` by its convex hull (``convex_meshes=True``) or keeps the
+    BVH (``convex_meshes=False``; ``convex_meshes`` only matters with ``"hull"``).
     """
 
     def __init__(self, world: World, collisions: CollisionPlan, graph: ModeGraph,
-                 margin: float, activation_distance: float, *, convex_meshes: bool = True):
+                 margin: float, activation_distance: float, *, convex_meshes: bool = True,
+                 link_shapes: str = "capsule"):
         if world.model.nq != world.model.nv:
             raise ValueError("collision rows need nq == nv (one coordinate per dof)")
         if activation_distance <= margin:
@@ -107,7 +118,16 @@ class CollisionRows:
         self.data = world.model.createData()
         self.geometry = world.geometry.copy()
         self.names = [g.name for g in self.geometry.geometryObjects]
-        if convex_meshes:
+        if link_shapes not in ("hull", "capsule"):
+            raise ValueError(f"link_shapes must be 'hull' or 'capsule', not {link_shapes!r}")
+        self.link_shapes = link_shapes
+        if link_shapes == "capsule":
+            for go in self.geometry.geometryObjects:
+                if isinstance(go.geometry, coal.BVHModelBase | coal.ConvexBase):
+                    shape, local = capsule_of(go.geometry)
+                    go.geometry = shape
+                    go.placement = go.placement * local
+        elif convex_meshes:
             for go in self.geometry.geometryObjects:
                 if isinstance(go.geometry, coal.BVHModelBase):
                     bvh = go.geometry.clone()

@@ -253,3 +253,29 @@ def test_moving_obstacle_velocity():
         # the box (x faces at 0.55 + v_x t, 0.65 + v_x t) is where the frame is at t; the
         # ball's centre is at (0.3, 0, 0.3), on the box's centre line while |Δy|, |Δz| < 0.05
         assert d == pytest.approx(0.55 + v[0] * t - 0.3 - 0.005, abs=1e-6)
+
+
+# (7) link shapes: fitted capsules contain the hulls; hulls on request ------------------------
+def test_link_capsules_contain_hulls(lever):
+    from reactdsl.control.capsule_fit import capsule_distance_bound, hull_points
+
+    world, cplan, graph = lever
+    caps = CollisionRows(world, cplan, graph, 0.02, 0.5)
+    hulls = CollisionRows(world, cplan, graph, 0.02, 0.5, link_shapes="hull")
+    assert caps.link_shapes == "capsule"
+    meshes = 0
+    for go, gc, gh in zip(world.geometry.geometryObjects, caps.geometry.geometryObjects,
+                          hulls.geometry.geometryObjects, strict=True):
+        if not isinstance(go.geometry, coal.BVHModelBase):
+            assert type(gc.geometry) is type(go.geometry)
+            continue
+        meshes += 1
+        assert isinstance(gc.geometry, coal.Capsule)
+        assert isinstance(gh.geometry, coal.ConvexBase)
+        local = go.placement.inverse() * gc.placement       # capsule frame in the mesh frame
+        pts = hull_points(go.geometry)
+        assert capsule_distance_bound(pts, local, gc.geometry.radius,
+                                      2 * gc.geometry.halfLength) <= 1e-9
+    assert meshes > 0
+    with pytest.raises(ValueError):
+        CollisionRows(world, cplan, graph, 0.02, 0.5, link_shapes="sphere")
