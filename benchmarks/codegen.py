@@ -24,11 +24,11 @@ import json
 import platform
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from timing import median_us as _median_us
 
 from reactdsl.codegen import build_library
 
@@ -36,16 +36,9 @@ N_CALLS = 5000
 N_JOINTS = 20
 
 
-def median_us(call: Callable[[], object], n: int = N_CALLS) -> float:
-    """Median wall time of ``call()`` over ``n`` calls, in microseconds."""
-    for _ in range(100):
-        call()
-    times = np.empty(n)
-    for i in range(n):
-        t = time.perf_counter()
-        call()
-        times[i] = time.perf_counter() - t
-    return float(np.median(times) * 1e6)
+
+def median_us(call, n: int = N_CALLS) -> float:
+    return _median_us(call, n)
 
 
 def rot(axis: int, a: ca.SX) -> ca.SX:

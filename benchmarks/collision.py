@@ -16,13 +16,13 @@ import platform
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # one core, as the controller runs
 
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
+from timing import median_us as _median_us
 
 from reactdsl.compiler import compile_task  # noqa: E402
 from reactdsl.control.collision import CollisionRows  # noqa: E402
@@ -32,16 +32,9 @@ ROOT = Path(__file__).resolve().parent.parent
 TASKS = ("lever", "dual", "pr2")
 
 
-def median_us(call: Callable[[], object], n: int = N_CALLS) -> float:
-    """Median wall time of ``call()`` over ``n`` calls, in microseconds."""
-    for _ in range(50):
-        call()
-    times = np.empty(n)
-    for i in range(n):
-        t = time.perf_counter()
-        call()
-        times[i] = time.perf_counter() - t
-    return float(np.median(times) * 1e6)
+
+def median_us(call, n: int = N_CALLS) -> float:
+    return _median_us(call, n)
 
 
 def bench(task: str, out: Path, activation: float) -> dict[str, object]:

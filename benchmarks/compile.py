@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import json
 import platform
-import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from timing import median_us as _median_us
 
 from reactdsl.compiler import _functions, compile_task, mode_function_name
 
@@ -28,13 +28,9 @@ ROOT = Path(__file__).resolve().parents[1]
 N = 3000
 
 
+
 def median_us(call, n: int = N) -> float:
-    times = []
-    for _ in range(n):
-        t0 = time.perf_counter_ns()
-        call()
-        times.append(time.perf_counter_ns() - t0)
-    return statistics.median(times) / 1e3
+    return _median_us(call, n)
 
 
 def bench(name: str, folder: Path) -> dict:

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
+from timing import median_us as _median_us
 
 from reactdsl.spec.urdf import package_dir
 from reactdsl.world.kinematics import SymbolicKinematics
@@ -24,15 +24,9 @@ from reactdsl.world.kinematics import SymbolicKinematics
 N_CALLS = 1000
 
 
-def median_us(call: Callable[[], object], n: int = N_CALLS) -> float:
-    """Median wall time of ``call()`` over ``n`` calls, in microseconds."""
-    call()
-    times = np.empty(n)
-    for i in range(n):
-        t = time.perf_counter()
-        call()
-        times[i] = time.perf_counter() - t
-    return float(np.median(times) * 1e6)
+
+def median_us(call, n: int = N_CALLS) -> float:
+    return _median_us(call, n)
 
 
 def bench(root: str | None, jacobian: bool) -> dict[str, object]:
