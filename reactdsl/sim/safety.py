@@ -45,9 +45,12 @@ def random_targets(compiled: CompiledTask, n: int, rng: np.random.Generator) -> 
 
 
 def all_pairs(compiled: CompiledTask) -> CollisionRows:
-    """Distances of every checked pair, whatever their distance (for checking, not control)."""
+    """Distances of every checked pair, whatever their distance (for checking, not control).
+
+    Measured on the links' convex hulls, the geometry itself, not on the fitted capsules
+    the controller keeps clear (those contain the hulls, so the controller is conservative)."""
     return CollisionRows(compiled.world, compiled.collisions, compiled.graph,
-                         compiled.task.collision.margin, 1e9)
+                         compiled.task.collision.margin, 1e9, link_shapes="hull")
 
 
 def violation(sim: Simulator) -> tuple[float, float]:
