@@ -89,3 +89,23 @@ def random_switching(compiled: CompiledTask, controller: Controller, state: Stat
                     min_d = min(min_d, float(d.min()))
     e = sim.events
     return SafetyReport(e.steps, worst, lim, min_d, e.braked, e.clipped, len(e.switches), finite)
+
+
+def spread_states(compiled: CompiledTask, checker: CollisionRows, n: int) -> list[State]:
+    """``n`` valid random states spread over every mode (interleaved, so a short run still
+    visits each mode), collision-checked with ``checker``."""
+    from .random_states import StateSampler
+
+    def mind(q, t, mode):
+        d = checker.rows(q, np.zeros_like(q), t, mode)[0]
+        return float(d.min()) if len(d) else np.inf
+
+    sampler = StateSampler(compiled, min_distance=mind)
+    per_mode = -(-n // len(compiled.graph.modes))
+    by_mode: dict[int, list[State]] = {}
+    for m in compiled.graph.modes:
+        by_mode[m.index] = sampler.sample(m.index, per_mode, seed=m.index, max_tries=200).states
+    out: list[State] = []
+    for k in range(per_mode):
+        out += [v[k] for v in by_mode.values() if k < len(v)]
+    return out[:n]

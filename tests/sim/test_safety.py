@@ -17,8 +17,7 @@ import numpy as np
 import pytest
 
 from reactdsl.control.controller import Controller
-from reactdsl.sim.random_states import StateSampler
-from reactdsl.sim.safety import all_pairs, random_switching
+from reactdsl.sim.safety import all_pairs, random_switching, spread_states
 
 FULL = os.environ.get("REACTDSL_FULL_SAFETY") == "1"
 TOL = 1e-3
@@ -33,33 +32,13 @@ TASKS = ["lever", "dual", "pr2", "delta"] if FULL else list(REDUCED)
 HARD_ROWS_EXEMPT: dict[str, set[int]] = {}
 
 
-def _states(c, checker, n: int):
-    def mind(q, t, mode):
-        d = checker.rows(q, np.zeros_like(q), t, mode)[0]
-        return float(d.min()) if len(d) else np.inf
-
-    sampler = StateSampler(c, min_distance=mind)
-    per_mode = -(-n // len(c.graph.modes))
-    states = []
-    for m in c.graph.modes:
-        states += sampler.sample(m.index, per_mode, seed=m.index, max_tries=200).states
-    # interleave the modes, so that a reduced run still visits every mode
-    by_mode: dict[int, list] = {}
-    for s in states:
-        by_mode.setdefault(s.mode, []).append(s)
-    out = []
-    for k in range(per_mode):
-        out += [v[k] for v in by_mode.values() if k < len(v)]
-    return out[:n]
-
-
 @pytest.mark.parametrize("task", TASKS)
 def test_random_switching_keeps_hard_rows_and_margin(compiled, task: str) -> None:
     c = compiled(task)
     n, switches = (50, 20) if FULL else REDUCED[task]
     ctl = Controller(c)
     checker = all_pairs(c)
-    states = _states(c, checker, n)
+    states = spread_states(c, checker, n)
     assert states, "no valid random state"
     rng = np.random.default_rng(0)
     margin = c.task.collision.margin
