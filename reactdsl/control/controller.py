@@ -81,6 +81,7 @@ class Controller:
         self.rows = ModeRows.from_library(compiled.constraints)
         self.bounds = AccelerationBounds.from_coordinates(compiled.world.coordinates)
         self.robot = np.array([c.owner != "object" for c in compiled.world.coordinates])
+        self._robot_rows = np.eye(self.nq)[self.robot]
         self.solver = make_solver(solver or spec.solver)
         self.brake_solver = make_solver("auto")
         spec_c = compiled.task.collision
@@ -121,10 +122,8 @@ class Controller:
         """(least-squares rows M, rhs m; inequality rows D, rhs e) of the target."""
         n = self.nq
         if isinstance(target, ConfigTarget):
-            r = self.robot
-            m_rows = np.eye(n)[r]
-            m_rhs = (-self.kp * (q - target.q) - self.kd * qd)[r]
-            return m_rows, m_rhs, np.zeros((0, n)), np.zeros(0)
+            m_rhs = (-self.kp * (q - target.q) - self.kd * qd)[self.robot]
+            return self._robot_rows, m_rhs, np.zeros((0, n)), np.zeros(0)
         assert isinstance(target, ModeTarget)
         if target.mode == current:
             return np.zeros((0, n)), np.zeros(0), np.zeros((0, n)), np.zeros(0)
@@ -169,7 +168,7 @@ class Controller:
     def _step(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
               ) -> StepResult:
         n = self.nq
-        lb, ub = self.bounds.box(q, qd, self.kp, self.kd, self.tau)
+        lb, ub = self.bounds.box(q, qd, self.tau)
         qm, qdm, tm = self._midpoint(q, qd, t)
         a_rows, a_rhs, c_rows, c_rhs = self._hard(mode, qm, qdm, tm)
         min_d, coll = np.inf, 0

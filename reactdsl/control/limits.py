@@ -49,8 +49,7 @@ class AccelerationBounds:
             bounded=np.array([c.bounded for c in coords]),
         )
 
-    def box(self, q: np.ndarray, qd: np.ndarray, kp: float, kd: float, tau: float
-            ) -> tuple[np.ndarray, np.ndarray]:
+    def box(self, q: np.ndarray, qd: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
         """(lb, ub) on q̈ for the state (q, q̇)."""
         with np.errstate(invalid="ignore"):
             ub = np.minimum(self.accel, (self.velocity - qd) / tau)

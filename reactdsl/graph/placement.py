@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
 
 from ..spec.objects import ObjectSpec, Placement
 from ..world.transforms import se3
@@ -64,7 +63,3 @@ def placement_constraints(sw: SymbolicWorld, obj: ObjectSpec, name: str, pl: Pla
     out.append(Constraint(f"{tag}/no_slip", slide, True, level="velocity", source="placement"))
     return out
 
-
-def rest_target(sw: SymbolicWorld, obj: ObjectSpec, pl: Placement) -> np.ndarray | None:
-    """For a discrete placement, the object's rest value (used by random valid states)."""
-    return np.asarray(pl.q, dtype=float) if pl.kind == "q" else None

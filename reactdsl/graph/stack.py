@@ -14,7 +14,7 @@ from .extra import extra_constraints
 from .grasp import grasp_constraints
 from .limits import position_limits, velocity_limits
 from .loop import loop_constraints
-from .modes import Mode, ModeGraph
+from .modes import ModeGraph
 from .placement import placement_constraints
 from .selector import selects
 from .symbols import SymbolicWorld
@@ -83,6 +83,3 @@ def build_library(sw: SymbolicWorld, graph: ModeGraph) -> ConstraintLibrary:
         lib.goal_region += lib.add(extra_constraints(sw, body, f"goal_region{i}"))
     return lib
 
-
-def rows_of(mode: Mode, lib: ConstraintLibrary) -> int:
-    return sum(c.rows for c in lib.of(mode.index, bounds=False))

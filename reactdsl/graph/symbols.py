@@ -54,8 +54,5 @@ class SymbolicWorld:
             return pp + rp @ ca.SX(m.translation), rp @ ca.SX(m.rotation)
         return self.kin.frame_pose(ref, self.q)
 
-    def frame_rotation(self, ref: str) -> ca.SX:
-        return self.pose(ref)[1]
-
     def constant(self, value: np.ndarray) -> ca.SX:
         return ca.SX(np.asarray(value, dtype=float))

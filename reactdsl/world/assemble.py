@@ -32,9 +32,6 @@ FREE_AXES = (("x", pin.JointModelPX), ("y", pin.JointModelPY), ("z", pin.JointMo
              ("yaw", pin.JointModelRZ), ("pitch", pin.JointModelRY), ("roll", pin.JointModelRX))
 """Free objects: translation, then R = Rz(yaw) Ry(pitch) Rx(roll) as a chain of joints."""
 
-FREE_ORDER = ("x", "y", "z", "roll", "pitch", "yaw")
-"""Order of a free object's coordinates as written in the docs (q follows the chain)."""
-
 
 class AssemblyError(Exception):
     """The task cannot be turned into a world model; the message says why."""

@@ -44,7 +44,7 @@ def test_failed_qp_brakes_and_never_returns_nan(lever_compiled, monkeypatch) -> 
                         lambda qp: failed_solution(qp.n, "infeasible", "test", -1))
     res = ctl.step(c.graph.start, ConfigTarget(q + 0.3), q, qd, 0.0)
     assert res.status == "braked"
-    lb, ub = ctl.bounds.box(q, qd, ctl.kp, ctl.kd, ctl.tau)
+    lb, ub = ctl.bounds.box(q, qd, ctl.tau)
     assert np.all(np.isfinite(res.qdd))
     assert np.all(res.qdd >= lb - 1e-9) and np.all(res.qdd <= ub + 1e-9)
     # braking slows the robot down

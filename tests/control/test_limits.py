@@ -20,7 +20,7 @@ def _bounds() -> AccelerationBounds:
 
 
 def test_inside_limits_at_rest_the_box_is_the_acceleration_limit() -> None:
-    lb, ub = _bounds().box(np.zeros(2), np.zeros(2), kp=25.0, kd=10.0, tau=0.2)
+    lb, ub = _bounds().box(np.zeros(2), np.zeros(2), tau=0.2)
     np.testing.assert_allclose(lb, [-4.0, -3.0])
     np.testing.assert_allclose(ub, [4.0, 3.0])
 
@@ -28,7 +28,7 @@ def test_inside_limits_at_rest_the_box_is_the_acceleration_limit() -> None:
 def test_near_a_position_limit_the_braking_barrier_bounds_q_ddot() -> None:
     q = np.array([0.95, 0.0])
     qd = np.array([0.3, 0.0])
-    lb, ub = _bounds().box(q, qd, kp=25.0, kd=10.0, tau=0.2)
+    lb, ub = _bounds().box(q, qd, tau=0.2)
     a = LIMIT_BRAKING_FRACTION * 4.0
     assert ub[0] == pytest.approx(-float(braking_barrier(np.array(0.05), np.array(-0.3), a, 0.2)))
     assert -4.0 < ub[0] < 0.0   # decelerating, within the acceleration bound
@@ -38,7 +38,7 @@ def test_near_a_position_limit_the_braking_barrier_bounds_q_ddot() -> None:
 def test_at_and_beyond_a_position_limit_the_box_is_critically_damped() -> None:
     for q0 in (1.0, 1.05):
         q, qd = np.array([q0, 0.0]), np.array([0.1, 0.0])
-        ub = _bounds().box(q, qd, kp=25.0, kd=10.0, tau=0.2)[1]
+        ub = _bounds().box(q, qd, tau=0.2)[1]
         assert ub[0] == pytest.approx(-25.0 * (q0 - 1.0) - 10.0 * 0.1)
 
 
@@ -46,7 +46,7 @@ def test_fast_approach_to_a_limit_stops_before_it() -> None:
     b = _bounds()
     q, qd, dt = np.array([0.0, 0.0]), np.array([2.0, 0.0]), 0.005   # at the velocity bound
     for _ in range(400):
-        lb, ub = b.box(q, qd, kp=25.0, kd=10.0, tau=0.2)
+        lb, ub = b.box(q, qd, tau=0.2)
         qdd = ub                      # push towards the upper limit as hard as allowed
         qd = qd + qdd * dt
         q = q + qd * dt
@@ -54,13 +54,13 @@ def test_fast_approach_to_a_limit_stops_before_it() -> None:
 
 
 def test_velocity_limit_is_first_order() -> None:
-    lb, ub = _bounds().box(np.zeros(2), np.array([0.0, 0.9]), kp=25.0, kd=10.0, tau=0.2)
+    lb, ub = _bounds().box(np.zeros(2), np.array([0.0, 0.9]), tau=0.2)
     np.testing.assert_allclose(ub[1], (1.0 - 0.9) / 0.2)
 
 
 def test_crossed_bounds_collapse_inside_the_acceleration_limit() -> None:
     q = np.array([1.5, 0.0])  # far beyond the upper limit, still moving up
     qd = np.array([1.9, 0.0])
-    lb, ub = _bounds().box(q, qd, kp=25.0, kd=10.0, tau=0.2)
+    lb, ub = _bounds().box(q, qd, tau=0.2)
     assert lb[0] <= ub[0]
     assert -4.0 <= lb[0] <= 4.0

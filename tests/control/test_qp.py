@@ -152,6 +152,13 @@ def test_random_controller_qps_agree_and_satisfy_kkt() -> None:
     assert worst <= TOL_X and n_pol >= 60
 
 
+
+def assert_both(qp: QP, sp, sd) -> None:
+    """Both answers are optimal (KKT, checked independently) and agree."""
+    assert_kkt(qp, sp)
+    assert_kkt(qp, sd)
+    assert_close(sp, sd)
+
 @pytest.mark.parametrize("n_acc,me,mi", [(7, 0, 0), (7, 3, 0), (31, 0, 40), (23, 6, 20),
                                           (31, 12, 40), (8, 7, 12)])
 def test_extreme_shapes(n_acc: int, me: int, mi: int) -> None:
@@ -159,9 +166,7 @@ def test_extreme_shapes(n_acc: int, me: int, mi: int) -> None:
     for _ in range(3):
         qp = random_qp(rng, n_acc=n_acc, me=me, mi=mi)
         sp, sd = make_solver("piqp", polish=True).solve(qp), make_solver("daqp").solve(qp)
-        assert_kkt(qp, sp)
-        assert_kkt(qp, sd)
-        assert_close(sp, sd)
+        assert_both(qp, sp, sd)
 
 
 def test_duplicated_rows() -> None:
@@ -172,9 +177,7 @@ def test_duplicated_rows() -> None:
         qp = QP(H=qp.H, g=qp.g, A=np.vstack([qp.A, qp.A[:2]]), b=np.r_[qp.b, qp.b[:2]], C=qp.C,
                 l=qp.l, u=qp.u, lb=qp.lb, ub=qp.ub)
         sp, sd = PiqpSolver(polish=True).solve(qp), DaqpSolver().solve(qp)
-        assert_kkt(qp, sp)
-        assert_kkt(qp, sd)
-        assert_close(sp, sd)
+        assert_both(qp, sp, sd)
 
 
 def test_rank_deficient_consistent_equalities() -> None:
@@ -183,9 +186,7 @@ def test_rank_deficient_consistent_equalities() -> None:
         qp = random_qp(rng, n_acc=15, n_slack=1, me=5, mi=15, dependent_eq=3)
         assert np.linalg.matrix_rank(qp.A) == 5 < qp.me
         sp, sd = PiqpSolver(polish=True).solve(qp), DaqpSolver().solve(qp)
-        assert_kkt(qp, sp)
-        assert_kkt(qp, sd)
-        assert_close(sp, sd)
+        assert_both(qp, sp, sd)
 
 
 def _infeasible_qps() -> list[QP]:
