@@ -10,6 +10,14 @@ robots:
     base: {xyz: [0, 0, 0]}
     joints:
       limits: {velocity: 1.5, acceleration: 4.0}
+      # a table-mounted cell: the upper arm stays above the table, no joint wraps around
+      overrides:
+        shoulder_pan_joint: {position: [-3.14, 3.14]}
+        shoulder_lift_joint: {position: [-3.14, 0.0]}
+        elbow_joint: {position: [-3.14, 3.14]}
+        wrist_1_joint: {position: [-3.14, 3.14]}
+        wrist_2_joint: {position: [-3.14, 3.14]}
+        wrist_3_joint: {position: [-3.14, 3.14]}
     grippers:
       - {name: hand, frame: tool0}
 objects:

@@ -101,6 +101,11 @@ class Controller:
         self._fns = [compiled.mode_function(k) for k in range(len(compiled.graph.modes))]
         self._t = np.zeros(1)
 
+    def reset(self) -> None:
+        """Forget the previous step (the state jumped: a new episode or a disturbance)."""
+        self._last = None
+        self.observer.reset()
+
     # ---- evaluation ----------------------------------------------------------------------
     def evaluate(self, mode: int, q: np.ndarray, qd: np.ndarray, t: float):
         """``(f, J, ḟ, f̈₀, g, G, ġ₀)`` of a mode at the state (views: copy to keep)."""

@@ -9,7 +9,7 @@ import casadi as ca
 
 from ..spec.loops import Loop
 from .constraint import Constraint
-from .rotations import not_flipped, vee_error
+from .rotations import not_flipped, rotation_error
 from .symbols import SymbolicWorld
 
 
@@ -20,5 +20,5 @@ def loop_constraints(sw: SymbolicWorld, loop: Loop, index: int) -> list[Constrai
     if loop.type == "point":
         return [Constraint(name, pa - pb, True, source="loop")]
     e = ra.T @ rb
-    return [Constraint(name, ca.vertcat(pa - pb, vee_error(e)), True, source="loop"),
+    return [Constraint(name, ca.vertcat(pa - pb, rotation_error(e)), True, source="loop"),
             Constraint(f"{name}/not_flipped", not_flipped(e), False, source="loop")]

@@ -3,7 +3,7 @@
 - discrete ``q``: ``q_o − q_p = 0`` (the object does not move: with the damped dynamics of
   the controller this also drives q̇_o to 0);
 - fixed ``pose`` of a free object: position error ``p_O − p_T`` (m) and rotation error
-  ``½ vee(R_Tᵀ R_O − R_Oᵀ R_T)`` (sin θ · axis) are zero;
+  θ · axis of ``R_Tᵀ R_O`` (``rotations.rotation_error``, rad) are zero;
 - ``surface`` S(t): with ``A = S(t)⁻¹ · O(q) · T_off⁻¹`` (the object's rest frame in the
   surface), height and tilt are fixed — ``p_A,z = 0``, ``R_A[0,2] = R_A[1,2] = 0`` — the
   in-plane position (x, y) and yaw ψ = atan2(R_A[1,0], R_A[0,0]) stay inside the region
@@ -18,7 +18,7 @@ import casadi as ca
 from ..spec.objects import ObjectSpec, Placement
 from ..world.transforms import se3
 from .constraint import Constraint
-from .rotations import not_flipped, relative, vee_error
+from .rotations import not_flipped, relative, rotation_error
 from .symbols import SymbolicWorld
 
 
@@ -43,7 +43,7 @@ def placement_constraints(sw: SymbolicWorld, obj: ObjectSpec, name: str, pl: Pla
         pt = pp + rp @ sw.constant(m.translation)
         rt = rp @ sw.constant(m.rotation)
         e = rt.T @ ro
-        return [Constraint(tag, ca.vertcat(po - pt, vee_error(e)), True, source="placement"),
+        return [Constraint(tag, ca.vertcat(po - pt, rotation_error(e)), True, source="placement"),
                 Constraint(f"{tag}/not_flipped", not_flipped(e), False, source="placement")]
     off = se3(pl.offset).inverse()
     p_rest = po + ro @ sw.constant(off.translation)

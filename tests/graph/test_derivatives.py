@@ -31,7 +31,7 @@ def test_derivatives_match_finite_differences(built, name: str) -> None:
         h = 1e-5
         fd_num = (_along(fn, q, qd, t, h, 0) - _along(fn, q, qd, t, -h, 0)) / (2 * h)
         np.testing.assert_allclose(fd.ravel(), fd_num, rtol=1e-6, atol=1e-7)
-        h2 = 1e-4
+        h2 = 1e-3  # the log-map rotation rows curve strongly near 180°: roundoff at 1e-4
         fdd_num = (_along(fn, q, qd, t, h2, 0) - 2 * f.ravel() + _along(fn, q, qd, t, -h2, 0)
                    ) / h2**2
         np.testing.assert_allclose(fdd0.ravel(), fdd_num, rtol=1e-4, atol=1e-5)

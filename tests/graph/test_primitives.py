@@ -40,9 +40,8 @@ def test_grasp_error_matches_pinocchio(built) -> None:
         err = target.inverse() * rel
         v = _value(b, g.label, q)
         np.testing.assert_allclose(v[:3], rel.translation - target.translation, atol=1e-12)
-        e = err.rotation
-        np.testing.assert_allclose(v[3:], 0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0],
-                                                          e[1, 0] - e[0, 1]]), atol=1e-12)
+        # the rotation rows are the logarithm θ·axis, here against pinocchio's log3
+        np.testing.assert_allclose(v[3:], pin.log3(err.rotation), atol=1e-9)
 
 
 def test_grasp_is_zero_at_the_grasp_pose(built) -> None:

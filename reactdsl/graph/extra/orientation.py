@@ -1,6 +1,6 @@
 """``orientation``: the angle θ between the frame's rotation in ``relative_to`` and the target
 is at most ``max_angle``: ``cos(max_angle) − cos θ ≤ 0`` with ``cos θ = (tr E − 1)/2`` and
-``E = R_targetᵀ R_refᵀ R_f``. With ``max_angle = 0`` it is the equality ``½ vee(E − Eᵀ) = 0``
+``E = R_targetᵀ R_refᵀ R_f``. With ``max_angle = 0`` it is the equality ``θ · axis(E) = 0`` (rad)
 (three rows with a full-rank Jacobian; the angle itself has no gradient at 0)."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from ...spec.common import PoseFields
 from ...spec.constraints import OrientationConstraint
 from ...world.transforms import rotation
 from ..constraint import Constraint
-from ..rotations import cos_angle, not_flipped, relative, vee_error
+from ..rotations import cos_angle, not_flipped, relative, rotation_error
 from ..symbols import SymbolicWorld
 
 
@@ -22,7 +22,7 @@ def orientation(sw: SymbolicWorld, c: OrientationConstraint, name: str) -> list[
     target = rotation(PoseFields(rpy=c.rpy, quat=c.quat).rotation_rpy())
     e = sw.constant(np.asarray(target)).T @ r
     if c.max_angle == 0:
-        return [Constraint(name, vee_error(e), True, source="constraint:orientation"),
+        return [Constraint(name, rotation_error(e), True, source="constraint:orientation"),
                 Constraint(f"{name}/not_flipped", not_flipped(e), False,
                            source="constraint:orientation")]
     return [Constraint(name, math.cos(c.max_angle) - cos_angle(e), False,

@@ -8,7 +8,7 @@ import casadi as ca
 from ...spec.constraints import RelativePoseConstraint
 from ...world.transforms import se3
 from ..constraint import Constraint
-from ..rotations import not_flipped, relative, vee_error
+from ..rotations import not_flipped, relative, rotation_error
 from ..symbols import SymbolicWorld
 
 
@@ -16,7 +16,7 @@ def relative_pose(sw: SymbolicWorld, c: RelativePoseConstraint, name: str) -> li
     p, r = relative(*sw.pose(c.relative_to), *sw.pose(c.frame))
     m = se3(c)
     e = sw.constant(m.rotation).T @ r
-    expr = ca.vertcat(p - sw.constant(m.translation), vee_error(e))
+    expr = ca.vertcat(p - sw.constant(m.translation), rotation_error(e))
     return [Constraint(name, expr, True, source="constraint:relative_pose"),
             Constraint(f"{name}/not_flipped", not_flipped(e), False,
                        source="constraint:relative_pose")]

@@ -1,0 +1,65 @@
+"""The policy's action set (paper §IV-B): every mode-switch controller, then N_r random-target
+controllers.
+
+Action a < |Σ| is k_σ' with σ' = mode a (drive towards mode a's constraints; the tracked mode
+switches once they hold and mode a is a neighbour). Action |Σ| + i is k_q' with the i-th random
+configuration q'_i, drawn once, uniformly inside the coordinate limits (continuous joints in
+[−π, π]), from ``seed``. The targets need not be valid states: k_q' only pulls the robot
+coordinates towards them, and the hard rows of the current mode and the collision rows keep the
+motion safe. They are stored with a trained policy, so the same actions exist at run time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..compiler import CompiledTask
+from ..control.targets import ConfigTarget, ModeTarget, Target
+from ..sim.safety import random_targets
+
+
+@dataclass(frozen=True)
+class ActionSet:
+    """Mode labels and random targets; ``target(a)`` is the controller of action a."""
+
+    modes: tuple[str, ...]
+    """Label of each mode, in mode-index order (action a < |Σ| switches to mode a)."""
+    configs: np.ndarray
+    """(N_r, nq) random target configurations q'_i (rad or m)."""
+
+    @classmethod
+    def from_task(cls, compiled: CompiledTask, seed: int, n_random: int | None = None
+                  ) -> ActionSet:
+        n = compiled.task.controller.random_targets if n_random is None else n_random
+        configs = random_targets(compiled, n, np.random.default_rng([seed, 0x7A2]))
+        return cls(tuple(m.label for m in compiled.graph.modes),
+                   np.array(configs, dtype=float).reshape(n, compiled.world.nq))
+
+    @property
+    def n_modes(self) -> int:
+        return len(self.modes)
+
+    def __len__(self) -> int:
+        return self.n_modes + len(self.configs)
+
+    def target(self, action: int) -> Target:
+        a = int(action)
+        if not 0 <= a < len(self):
+            raise IndexError(f"action {a} outside 0..{len(self) - 1}")
+        if a < self.n_modes:
+            return ModeTarget(a)
+        return ConfigTarget(self.configs[a - self.n_modes])
+
+    def label(self, action: int) -> str:
+        a = int(action)
+        return f"to {self.modes[a]}" if a < self.n_modes else f"to q'{a - self.n_modes}"
+
+    def to_json(self) -> dict:
+        return {"modes": list(self.modes), "configs": self.configs.tolist()}
+
+    @classmethod
+    def from_json(cls, data: dict) -> ActionSet:
+        configs = np.asarray(data["configs"], dtype=float)
+        return cls(tuple(data["modes"]), configs.reshape(len(configs), -1))
