@@ -26,9 +26,10 @@ class ObservationMap:
     def __init__(self, compiled: CompiledTask, horizon_s: float):
         coords = compiled.world.coordinates
         self.wrap = np.array([not c.bounded and c.kind != "prismatic" for c in coords])
-        lo = [c.lower if c.bounded else (-math.pi if w else -1.0) for c, w in zip(coords, self.wrap)]
-        hi = [c.upper if c.bounded else (math.pi if w else 1.0) for c, w in zip(coords, self.wrap)]
-        self.lo, self.hi = np.array(lo), np.array(hi)
+        unbounded = np.where(self.wrap, math.pi, 1.0)
+        bounded = np.array([c.bounded for c in coords])
+        self.lo = np.where(bounded, [c.lower if c.bounded else 0.0 for c in coords], -unbounded)
+        self.hi = np.where(bounded, [c.upper if c.bounded else 0.0 for c in coords], unbounded)
         self.vmax = np.array([c.velocity for c in coords])
         self.horizon = float(horizon_s)
         self.n_modes = len(compiled.graph.modes)
