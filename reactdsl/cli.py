@@ -189,6 +189,9 @@ def schema(
     out.print(f"wrote {output}", markup=False)
 
 
+from . import cli_learning  # noqa: E402,F401  (registers train, run, evaluate)
+
+
 def main() -> None:
     """Console entry point: no traceback reaches the user for bad input."""
     try:

@@ -66,6 +66,8 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
         self.render_mode = render_mode
         self._sampler: StartSampler | None = None
         self.sim: Simulator | None = None
+        self.recorder: list[tuple[float, np.ndarray, np.ndarray, int]] | None = None
+        """Set to a list to record (t, q, q̇, mode) after every control step."""
 
     @property
     def sampler(self) -> StartSampler:
@@ -111,6 +113,9 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
                 break
             res = sim.step(target)
             min_d = min(min_d, res.min_distance)
+            if self.recorder is not None:
+                st = sim.state
+                self.recorder.append((st.t, st.q.copy(), st.qd.copy(), st.mode))
             reached = self.goal.reached(sim.state)
         truncated = not reached and sim.state.t >= self.horizon - 1e-9
         info = self._info(sim.events.braked - braked0, sim.events.clipped - clipped0,

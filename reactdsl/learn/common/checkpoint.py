@@ -28,6 +28,7 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[str], None]) -> 
         write(tmp)
         with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp makes it 0600: nobody else could read checkpoints
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -1,0 +1,199 @@
+"""The learning commands of the ``reactdsl`` command line: train, run, evaluate."""
+
+from __future__ import annotations
+
+import json
+from contextlib import contextmanager
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from .cli import EXIT_INVALID, app, err, out, report
+from .files import atomic_write_text
+from .spec import SpecError
+
+
+class Executor(StrEnum):
+    local = "local"
+    ray = "ray"
+
+
+@contextmanager
+def _user_errors(file: Path):
+    """Bad input of any kind: a clear message and exit code 2, never a traceback."""
+    from .codegen import CodegenError
+    from .env.starts import NoValidState
+    from .graph.checks import CompileError
+    from .learn.policy import PolicyError
+    from .learn.start_file import StartFileError
+
+    try:
+        yield
+    except SpecError as exc:
+        report(exc)
+        raise typer.Exit(EXIT_INVALID) from None
+    except (CompileError, CodegenError, PolicyError, StartFileError, NoValidState) as exc:
+        err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INVALID) from None
+    except ValueError as exc:  # data/checkpoint mismatches from the learning pipeline
+        err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INVALID) from None
+
+
+Task = Annotated[Path, typer.Argument(help="Task file (YAML).")]
+PolicyOpt = Annotated[Path, typer.Option("--policy", "-p", help="Policy file written by "
+                                         "'reactdsl train' (policy.zip).")]
+RolloutOpt = Annotated[bool, typer.Option(
+    "--rollout/--no-rollout", help="Roll out the top actions before deciding (the task's "
+    "learning.rollout: top 4 actions x 4 decisions by default).")]
+
+
+@app.command()
+def train(
+    file: Task,
+    quick: Annotated[bool, typer.Option("--quick", help="Small preset that finishes in minutes "
+                                        "(800 data episodes of <= 15 decisions, 8 random "
+                                        "targets, 300 epochs of batch 64 at lr 1e-3).")
+                     ] = False,
+    seed: Annotated[int | None, typer.Option(help="Seed of targets, data and network "
+                                             "[default: learning.seed].")] = None,
+    workers: Annotated[int | None, typer.Option(help="Data-generation workers [default: "
+                                                "all cores].")] = None,
+    executor: Annotated[Executor, typer.Option(help="Where data is generated: local "
+                                               "processes or a Ray cluster.")] = Executor.local,
+    address: Annotated[str | None, typer.Option(help="Ray cluster address (with --executor "
+                                                "ray) [default: start a local Ray].")] = None,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="Run folder: data/, "
+                      "checkpoints/, logs/, policy.zip [default: build/<task>/policy-seed<N>]."
+                      )] = None,
+    episodes: Annotated[int | None, typer.Option(help="Override the number of data "
+                                                 "episodes.")] = None,
+    epochs: Annotated[int | None, typer.Option(help="Override the number of epochs.")] = None,
+    tensorboard: Annotated[bool | None, typer.Option(
+        "--tensorboard/--no-tensorboard", help="TensorBoard event files in logs/ [default: "
+        "when tensorboard is installed].")] = None,
+) -> None:
+    """Generate offline data and train the switching policy (dueling double DQN).
+
+    Running it again resumes: finished data shards and epochs are kept."""
+    from dataclasses import replace
+
+    from .learn.train import QUICK, Preset
+    from .learn.train import train as run_train
+
+    preset = QUICK if quick else Preset()
+    if episodes is not None:
+        preset = replace(preset, episodes=episodes)
+    if epochs is not None:
+        preset = replace(preset, epochs=epochs)
+    with _user_errors(file):
+        res = run_train(file, out_dir=output, quick=quick, seed=seed, workers=workers,
+                        executor=executor.value, address=address, preset=preset,
+                        tensorboard=tensorboard, say=lambda m: err.print(m, markup=False))
+    out.print(f"policy: {res.policy}  ({res.transitions} transitions from {res.episodes} "
+              f"episodes in {res.data_s:.0f} s, {res.epochs} epochs in {res.train_s:.0f} s, "
+              f"final loss {res.final_loss:.4f})", markup=False, soft_wrap=True)
+
+
+@app.command()
+def run(
+    file: Task,
+    policy: PolicyOpt,
+    seed: Annotated[int, typer.Option(help="Seed of the random start state.")] = 0,
+    start: Annotated[Path | None, typer.Option(help="Start state file (YAML: mode, q, qd) "
+                                               "instead of a random start.")] = None,
+    rollout: RolloutOpt = True,
+    trajectory: Annotated[Path | None, typer.Option(
+        "--trajectory", "-t", help="Write the trajectory (t, q, qd, mode per control step) "
+        "as .npz [default: <policy folder>/run-seed<N>.npz].")] = None,
+    plot: Annotated[Path | None, typer.Option(help="Draw the episode (.png or .svg) "
+                                              "[default: beside the trajectory].")] = None,
+) -> None:
+    """Run the policy for one episode: success, time, mode sequence, trajectory file."""
+    import numpy as np
+
+    from .compiler import compile_task
+    from .env.task_env import TaskEnv
+    from .learn.episode import run_episode
+    from .learn.policy import Decider, Policy, RolloutConfig
+    from .learn.start_file import load_start
+    from .viz.trajectory import plot_episode
+
+    with _user_errors(file):
+        compiled = compile_task(file)
+        pol = Policy.load(policy, compiled)
+        env = TaskEnv(compiled, actions=pol.actions)
+        state = load_start(start, compiled) if start is not None else \
+            env.sampler.sample(np.random.default_rng([seed, 0]))
+        r = compiled.task.learning.rollout
+        decider = Decider(pol, env, RolloutConfig(rollout and r.enabled, r.actions, r.steps,
+                                                  compiled.task.learning.gamma))
+        with err.status("running the episode", spinner="dots"):
+            res = run_episode(env, decider, start=state, record=True)
+    stem = f"run-{start.stem}" if start is not None else f"run-seed{seed}"
+    traj_path = trajectory or policy.parent / f"{stem}.npz"
+    res.trajectory.save(traj_path, actions=np.array(res.actions, dtype=np.int64))
+    names = [c.name for c in compiled.world.coordinates]
+    robot = np.array([c.owner != "object" for c in compiled.world.coordinates])
+    plot_path = plot or traj_path.with_suffix(".png")
+    verdict = "goal reached" if res.success else "goal NOT reached"
+    plot_episode(plot_path, res.trajectory.t, res.trajectory.q, res.trajectory.mode, names,
+                 [m.label for m in compiled.graph.modes],
+                 f"{compiled.task.name}: {verdict} at t = {res.time_s:.1f} s", robot)
+    out.print(f"{verdict} after {res.time_s:.1f} s simulated, {res.decisions} decisions"
+              f" (rollout {'on' if decider.config.enabled else 'off'}), "
+              f"{res.back_and_forth} back-and-forth switches", markup=False)
+    out.print("modes: " + " -> ".join(res.modes), markup=False, soft_wrap=True)
+    out.print("actions: " + ", ".join(pol.actions.label(a) for a in res.actions), markup=False,
+              soft_wrap=True)
+    out.print(f"trajectory: {traj_path}   picture: {plot_path}", markup=False)
+    if not res.success:
+        raise typer.Exit(1)
+
+
+@app.command()
+def evaluate(
+    file: Task,
+    policy: PolicyOpt,
+    trials: Annotated[int, typer.Option(min=1, help="Random starts in the start mode.")] = 100,
+    seed: Annotated[int, typer.Option(help="Seed of the starts (trial i: rng([seed, i])).")
+                    ] = 0,
+    rollout: RolloutOpt = True,
+    workers: Annotated[int | None, typer.Option(help="Worker processes [default: all "
+                                                "cores].")] = None,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="JSON report "
+                      "[default: <policy folder>/evaluation-seed<N>.json].")] = None,
+) -> None:
+    """Success rate and execution time from random valid starts (60 s limit by default)."""
+    from .compiler import compile_task
+    from .learn.evaluate import evaluate as run_evaluate
+
+    with _user_errors(file):
+        compiled = compile_task(file)
+        r = compiled.task.learning.rollout
+        cfg = {"enabled": rollout and r.enabled, "actions": r.actions, "steps": r.steps,
+               "gamma": compiled.task.learning.gamma}
+        ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers)
+    s = ev.summary()
+    path = output or policy.parent / f"evaluation-seed{seed}{'' if rollout else '-greedy'}.json"
+    atomic_write_text(path, json.dumps(ev.to_json(), indent=1) + "\n")
+    table = Table(title=f"{compiled.task.name}: {s['trials']} random starts, rollout "
+                  f"{'on' if s['rollout'] else 'off'}", title_justify="left")
+    table.add_column("measure")
+    table.add_column("value", justify="right")
+    t = s["time_s"]
+    fmt = (lambda v: "-" if v is None else f"{v:.1f}")  # noqa: E731
+    table.add_row("success", f"{100 * s['success_rate']:.1f} %")
+    table.add_row("execution time mean / median (s)", f"{fmt(t['mean'])} / {fmt(t['median'])}")
+    table.add_row("execution time min / max (s)", f"{fmt(t['min'])} / {fmt(t['max'])}")
+    table.add_row("decisions per episode (mean)", f"{s['decisions_mean']:.1f}")
+    table.add_row("back-and-forth switches per episode",
+                  f"{s['back_and_forth_per_episode']:.2f}")
+    table.add_row("braked / clipped controller steps",
+                  f"{s['braked_steps']} / {s['clipped_steps']}")
+    table.add_row("wall time (s)", f"{s['wall_s']:.0f} on {s['workers']} worker(s)")
+    out.print(table)
+    out.print(f"report: {path}", markup=False)

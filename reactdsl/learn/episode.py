@@ -1,0 +1,93 @@
+"""One episode of the learned switching policy in simulation, and what it did.
+
+The episode starts from a given state (or a valid random start in the task's start mode),
+takes a decision every 1 / ``decision_hz`` seconds (``policy.rollout.Decider``) and ends in the
+goal set (success) or at the horizon (60 s by default: failure).
+
+``back_and_forth`` counts the paper's failure mode, switching between two controllers and back:
+decisions i ≥ 2 with a_i ≠ a_{i−1} and a_i = a_{i−2}.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..env.task_env import TaskEnv
+from ..sim.state import State
+from .policy.rollout import Decider
+
+
+@dataclass
+class Trajectory:
+    """Every control step: t (s), q, q̇ (rad or m, per s) and the tracked mode index."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    mode: np.ndarray
+
+    def save(self, path, **extra) -> None:
+        from ..files import atomic_write
+
+        atomic_write(path, lambda f: np.savez_compressed(
+            f, t=self.t, q=self.q, qd=self.qd, mode=self.mode, **extra), binary=True)
+
+
+@dataclass
+class EpisodeResult:
+    success: bool
+    time_s: float
+    """Simulated time at the end (s): the execution time when successful."""
+    decisions: int
+    actions: list[int]
+    modes: list[str]
+    """The tracked modes in order (consecutive repeats merged)."""
+    back_and_forth: int
+    braked: int
+    clipped: int
+    min_distance: float
+    """Smallest collision distance the controllers saw (m)."""
+    trajectory: Trajectory | None = field(default=None, repr=False)
+
+    def to_json(self) -> dict:
+        return {"success": self.success, "time_s": self.time_s, "decisions": self.decisions,
+                "actions": self.actions, "modes": self.modes,
+                "back_and_forth": self.back_and_forth, "braked": self.braked,
+                "clipped": self.clipped, "min_distance": self.min_distance}
+
+
+def back_and_forth(actions: list[int]) -> int:
+    return sum(1 for i in range(2, len(actions))
+               if actions[i] != actions[i - 1] and actions[i] == actions[i - 2])
+
+
+def run_episode(env: TaskEnv, decider: Decider, *, start: State | None = None,
+                seed: int | None = None, record: bool = False) -> EpisodeResult:
+    options = {"state": start} if start is not None else None
+    obs, info = env.reset(seed=seed, options=options)
+    env.recorder = [] if record else None
+    modes = [info["mode_label"]]
+    actions: list[int] = []
+    braked = clipped = 0
+    min_d = np.inf
+    done = info["is_success"]
+    truncated = False
+    while not done and not truncated:
+        a = decider.decide(obs).action
+        actions.append(a)
+        obs, _, done, truncated, info = env.step(a)
+        braked += info["braked"]
+        clipped += info["clipped"]
+        min_d = min(min_d, info["min_distance"])
+        if info["mode_label"] != modes[-1]:
+            modes.append(info["mode_label"])
+    traj = None
+    if record:
+        rec = env.recorder or []
+        traj = Trajectory(np.array([r[0] for r in rec]), np.array([r[1] for r in rec]),
+                          np.array([r[2] for r in rec]), np.array([r[3] for r in rec]))
+        env.recorder = None
+    return EpisodeResult(bool(done), float(env.state.t), len(actions), actions, modes,
+                         back_and_forth(actions), braked, clipped, float(min_d), traj)

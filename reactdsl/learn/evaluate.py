@@ -1,0 +1,161 @@
+"""Evaluation protocol (paper Tables I, II): a policy from many valid random starts.
+
+Trial i starts from a valid random state of the task's start mode drawn from
+``default_rng([seed, i])`` (the same starts for every policy and worker count), runs one
+episode (``episode.run_episode``) with or without rollout, and succeeds when the goal set is
+reached within the horizon (60 s by default). Reported: success rate, execution time of the
+successful trials (mean, median, min, max), decisions, back-and-forth switches (the paper's
+failure mode), braked/clipped controller steps, wall time. Trials run in worker processes
+(spawned; each builds its env and loads the policy once).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .episode import EpisodeResult
+
+
+@dataclass
+class Evaluation:
+    trials: list[EpisodeResult]
+    rollout: bool
+    seed: int
+    wall_s: float
+    workers: int
+    policy: str = ""
+    task: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def success_rate(self) -> float:
+        return float(np.mean([r.success for r in self.trials])) if self.trials else 0.0
+
+    def summary(self) -> dict[str, Any]:
+        ok = [r.time_s for r in self.trials if r.success]
+        stat = (lambda f: float(f(ok)) if ok else None)  # noqa: E731
+        return {
+            "task": self.task, "policy": self.policy, "trials": len(self.trials),
+            "rollout": self.rollout, "seed": self.seed,
+            "success_rate": self.success_rate,
+            "time_s": {"mean": stat(np.mean), "median": stat(np.median), "min": stat(np.min),
+                       "max": stat(np.max)},
+            "decisions_mean": float(np.mean([r.decisions for r in self.trials])),
+            "back_and_forth_per_episode": float(np.mean([r.back_and_forth
+                                                         for r in self.trials])),
+            "episodes_with_back_and_forth": int(sum(r.back_and_forth > 0 for r in self.trials)),
+            "braked_steps": int(sum(r.braked for r in self.trials)),
+            "clipped_steps": int(sum(r.clipped for r in self.trials)),
+            "min_distance_m": float(min((r.min_distance for r in self.trials), default=np.inf)),
+            "wall_s": self.wall_s, "workers": self.workers, **self.extra,
+        }
+
+    def to_json(self) -> dict[str, Any]:
+        return {"summary": self.summary(), "trials": [r.to_json() for r in self.trials]}
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _init(task: str, policy: str, build_dir: str | None, rollout: dict) -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    import torch
+
+    from ..compiler import compile_task
+    from ..env.task_env import TaskEnv
+    from .policy import Decider, Policy, RolloutConfig
+
+    torch.set_num_threads(1)
+    compiled = compile_task(task, build_dir)
+    pol = Policy.load(policy, compiled)
+    env = TaskEnv(compiled, actions=pol.actions)
+    _WORKER.update(env=env, decider=Decider(pol, env, RolloutConfig(**rollout)))
+
+
+def _trial(args: tuple[int, int]) -> EpisodeResult:
+    from .episode import run_episode
+
+    seed, i = args
+    env = _WORKER["env"]
+    start = env.sampler.sample(np.random.default_rng([seed, i]))
+    return run_episode(env, _WORKER["decider"], start=start)
+
+
+def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: int = 0,
+             rollout: dict | None = None, workers: int | None = None,
+             build_dir: str | Path | None = None, progress: bool = True) -> Evaluation:
+    """Run ``trials`` episodes; ``rollout``: ``RolloutConfig`` fields (None: the policy's
+    task defaults)."""
+    from ..compiler import compile_task
+    from .policy import Policy
+
+    compiled = compile_task(task, build_dir)
+    Policy.load(policy, compiled)  # fail here, clearly, before any worker starts
+    if rollout is None:
+        r = compiled.task.learning.rollout
+        rollout = {"enabled": r.enabled, "actions": r.actions, "steps": r.steps,
+                   "gamma": compiled.task.learning.gamma}
+    n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
+    args = (str(task), str(policy), None if build_dir is None else str(build_dir), rollout)
+    results: list[EpisodeResult] = []
+    t0 = time.perf_counter()
+    jobs = [(seed, i) for i in range(trials)]
+    with _progress(progress, trials, "evaluating") as advance:
+        if n_workers == 1:
+            _init(*args)
+            for j in jobs:
+                results.append(_trial(j))
+                advance(results[-1])
+        else:
+            with ProcessPoolExecutor(n_workers, mp_context=get_context("spawn"),
+                                     initializer=_init, initargs=args) as pool:
+                for res in pool.map(_trial, jobs):
+                    results.append(res)
+                    advance(res)
+    return Evaluation(results, bool(rollout.get("enabled", True)), seed,
+                      time.perf_counter() - t0, n_workers, str(policy), str(task))
+
+
+class _progress:
+    """A rich progress bar with the running success rate (or nothing)."""
+
+    def __init__(self, enabled: bool, total: int, what: str):
+        self.enabled, self.total, self.what = enabled, total, what
+        self.ok = self.n = 0
+
+    def __enter__(self):
+        if not self.enabled:
+            return lambda _r: None
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                            TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
+                            TimeRemainingColumn(), transient=False)
+        self.bar.__enter__()
+        self.task = self.bar.add_task(self.what, total=self.total, rate="")
+
+        def advance(r: EpisodeResult) -> None:
+            self.n += 1
+            self.ok += r.success
+            self.bar.update(self.task, advance=1, rate=f"success {self.ok}/{self.n}")
+        return advance
+
+    def __exit__(self, *exc):
+        if self.enabled:
+            self.bar.__exit__(*exc)
+        return False

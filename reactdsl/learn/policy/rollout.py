@@ -1,0 +1,83 @@
+"""Decisions at run time: the greedy action, or the best of the top-k after a short rollout.
+
+Greedy: a* = argmax_a Q(s, a).
+
+Rollout (DESIGN §4; on by default, ``learning.rollout``): for each of the k actions with the
+highest Q(s, ·), simulate from a copy of the current state that controller for ``steps``
+decisions (stopping in the goal set), and score it by the n-step return
+
+    G(a) = Σ_{i<n} γ^i r_i + γ^n max_a' Q(s_n, a')   (no bootstrap when s_n is in the goal set)
+
+with r = −1 per decision, so G counts (discounted) decisions to the goal. The action with the
+highest G is taken; ties keep the Q order. The candidate is kept for the whole rollout rather
+than followed by the greedy policy: a controller usually needs more than one decision to reach
+its target (grasping the lever takes ~2 s), and the greedy continuation is exactly what cycles
+in the paper's failure mode (two controllers whose Q-values are both over-estimated, taking
+turns). The simulation is the same deterministic controller and integrator the real step uses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...env.task_env import TaskEnv
+from ...sim.state import State
+from .bundle import Policy
+
+
+@dataclass(frozen=True)
+class RolloutConfig:
+    enabled: bool = True
+    actions: int = 4
+    steps: int = 4
+    gamma: float = 0.95
+
+
+@dataclass
+class Decision:
+    action: int
+    q_values: np.ndarray
+    scores: dict[int, float]
+    """G(a) of each rolled-out action (empty without rollout)."""
+
+
+class Decider:
+    """Chooses actions for ``env``'s current state; rollouts run in a private copy."""
+
+    def __init__(self, policy: Policy, env: TaskEnv, config: RolloutConfig):
+        self.policy = policy
+        self.env = env
+        self.config = config
+        self._sim_env: TaskEnv | None = None
+
+    def _shadow(self) -> TaskEnv:
+        if self._sim_env is None:
+            e = self.env
+            self._sim_env = TaskEnv(e.compiled, actions=e.actions, solver=None)
+        return self._sim_env
+
+    def decide(self, obs: np.ndarray) -> Decision:
+        q = self.policy.q_values(obs)
+        order = np.argsort(-q, kind="stable")
+        if not self.config.enabled or self.config.actions <= 1:
+            return Decision(int(order[0]), q, {})
+        start = self.env.clone_state()
+        scores = {int(a): self.score(start, int(a)) for a in order[: self.config.actions]}
+        best = max(scores, key=lambda a: (scores[a], -int(np.where(order == a)[0][0])))
+        return Decision(best, q, scores)
+
+    def score(self, start: State, action: int) -> float:
+        env = self._shadow()
+        obs, _ = env.reset(options={"state": start})
+        g, discount = 0.0, 1.0
+        for _ in range(self.config.steps):
+            obs, r, terminated, truncated, _ = env.step(action)
+            g += discount * r
+            discount *= self.config.gamma
+            if terminated:
+                return g
+            if truncated:
+                break
+        return g + discount * float(np.max(self.policy.q_values(obs)))

@@ -1,0 +1,80 @@
+"""A start state from a file, for ``reactdsl run --start FILE``.
+
+YAML (or JSON) mapping:
+
+    mode: {lever: closed}          # optional: object -> state; default the task's start mode
+    q: {arm/shoulder_pan_joint: 0.3, arm/elbow_joint: 1.57}   # optional: coordinate -> value
+    qd: {arm/shoulder_pan_joint: 0.1}                        # optional, default 0
+
+Coordinates not given take the task's nominal start (``start.q`` over the placements). The
+state must be valid in its mode (constraints, limits, collision margin) — it is projected onto
+the mode's equality rows first, so a hand-written start need not be exact.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..compiler import CompiledTask
+from ..graph.checks import nominal_start
+from ..sim.state import State
+
+
+class StartFileError(ValueError):
+    pass
+
+
+def load_start(path: str | Path, compiled: CompiledTask) -> State:
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise StartFileError(f"{path}: cannot read a start state: {exc}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise StartFileError(f"{path}: expected a mapping with 'mode', 'q', 'qd'")
+    unknown = set(data) - {"mode", "q", "qd"}
+    if unknown:
+        raise StartFileError(f"{path}: unknown key(s) {sorted(unknown)}; expected 'mode', "
+                             f"'q', 'qd'")
+    world, graph = compiled.world, compiled.graph
+    mode = graph.start
+    if data.get("mode") is not None:
+        want = data["mode"]
+        if not isinstance(want, dict):
+            raise StartFileError(f"{path}: mode: expected a mapping object -> state")
+        match = [m.index for m in graph.modes if m.matches(want)]
+        if len(match) != 1:
+            labels = ", ".join(m.label for m in graph.modes)
+            raise StartFileError(f"{path}: mode: {want} matches {len(match)} modes; the "
+                                 f"task's modes are: {labels}")
+        mode = match[0]
+    q = nominal_start(compiled.symbols)
+    qd = np.zeros(world.nq)
+    for key, vec in (("q", q), ("qd", qd)):
+        values = data.get(key) or {}
+        if not isinstance(values, dict):
+            raise StartFileError(f"{path}: {key}: expected a mapping coordinate -> number")
+        for name, value in values.items():
+            try:
+                i = world.index(str(name))
+            except KeyError:
+                names = ", ".join(c.name for c in world.coordinates)
+                raise StartFileError(f"{path}: {key}.{name}: no such coordinate; the task's "
+                                     f"coordinates are: {names}") from None
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise StartFileError(f"{path}: {key}.{name}: expected a number, got {value!r}")
+            vec[i] = float(value)
+    from ..env.starts import StartSampler
+
+    sampler = StartSampler(compiled).sampler
+    projected = sampler.project(mode, q)
+    if projected is None or not sampler.valid(mode, projected):
+        raise StartFileError(f"{path}: the state is not valid in mode "
+                             f"'{graph.modes[mode].label}' (constraints, joint limits or "
+                             f"collision margin {compiled.task.collision.margin} m)")
+    return State(projected, qd, 0.0, mode)

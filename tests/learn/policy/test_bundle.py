@@ -1,0 +1,79 @@
+"""The policy file: one SB3 zip with reactdsl's metadata; refuses another task."""
+
+from __future__ import annotations
+
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from reactdsl.compiler import compile_task
+from reactdsl.env import ActionSet, ObservationMap
+from reactdsl.learn.common.task_hash import task_hash
+from reactdsl.learn.dqn.offline import OfflineConfig, make_model
+from reactdsl.learn.policy import Policy, PolicyError
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+@pytest.fixture(scope="module")
+def lever(tmp_path_factory):
+    return compile_task(ROOT / "tasks" / "lever.yaml", tmp_path_factory.mktemp("bundle"))
+
+
+def _policy(compiled) -> Policy:
+    acts = ActionSet.from_task(compiled, 0, 4)
+    obs = ObservationMap(compiled, 60.0)
+    from gymnasium import spaces
+
+    model = make_model(OfflineConfig(epochs=1, seed=3), obs.space, spaces.Discrete(len(acts)))
+    return Policy(model, acts, compiled.task.name, task_hash(compiled), obs.to_json(),
+                  {"note": "untrained"})
+
+
+def test_round_trip_keeps_weights_actions_and_metadata(lever, tmp_path) -> None:
+    pol = _policy(lever)
+    path = pol.save(tmp_path / "p" / "policy.zip")
+    assert not [p for p in path.parent.iterdir() if p.name.startswith(".")]  # no temp left
+    again = Policy.load(path, lever)
+    obs = np.random.default_rng(0).uniform(-1, 1, (5, again.model.observation_space.shape[0]))
+    np.testing.assert_array_equal(pol.q_values(obs.astype(np.float32)),
+                                  again.q_values(obs.astype(np.float32)))
+    np.testing.assert_array_equal(again.actions.configs, pol.actions.configs)
+    assert again.training == {"note": "untrained"}
+    assert again.greedy(obs[0]) == int(np.argmax(again.q_values(obs[0])))
+
+
+def test_refuses_a_changed_task(lever, tmp_path) -> None:
+    path = _policy(lever).save(tmp_path / "policy.zip")
+    task = (ROOT / "tasks" / "lever.yaml").read_text().replace("margin: 0.02", "margin: 0.03")
+    other_dir = tmp_path / "tasks"
+    other_dir.mkdir()
+    (other_dir / "lever.yaml").write_text(task)
+    other = compile_task(other_dir / "lever.yaml", tmp_path / "other-build")
+    with pytest.raises(PolicyError, match="the task changed since training"):
+        Policy.load(path, other)
+
+
+def test_learning_settings_do_not_change_the_hash(lever, tmp_path) -> None:
+    task = (ROOT / "tasks" / "lever.yaml").read_text() + "learning: {epochs: 7}\n"
+    d = tmp_path / "tasks"
+    d.mkdir()
+    (d / "lever.yaml").write_text(task)
+    assert task_hash(compile_task(d / "lever.yaml", tmp_path / "b")) == task_hash(lever)
+
+
+def test_rejects_files_that_are_not_policies(tmp_path) -> None:
+    bad = tmp_path / "x.zip"
+    with zipfile.ZipFile(bad, "w") as z:
+        z.writestr("data", "{}")
+    with pytest.raises(PolicyError, match="not a reactdsl policy"):
+        Policy.load(bad)
+    (tmp_path / "y.zip").write_text("garbage")
+    with pytest.raises(PolicyError):
+        Policy.load(tmp_path / "y.zip")
+    with pytest.raises(PolicyError, match="no such policy"):
+        Policy.load(tmp_path / "missing.zip")
+    shutil.rmtree(tmp_path)

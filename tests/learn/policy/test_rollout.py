@@ -1,0 +1,63 @@
+"""Rollout decisions: the best n-step return among the top-k actions, not the argmax."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from reactdsl.compiler import compile_task
+from reactdsl.env import ActionSet, TaskEnv
+from reactdsl.graph.checks import nominal_start
+from reactdsl.learn.episode import back_and_forth
+from reactdsl.learn.policy import Decider, Policy, RolloutConfig
+from reactdsl.sim.state import State
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+class FixedQ(Policy):
+    """Q(s, ·) = a fixed vector: a policy whose greedy choice is known."""
+
+    def __init__(self, q: np.ndarray, actions: ActionSet):
+        self.q, self.actions = np.asarray(q, dtype=float), actions
+
+    def q_values(self, obs: np.ndarray) -> np.ndarray:
+        return self.q.copy() if np.ndim(obs) == 1 else np.tile(self.q, (len(obs), 1))
+
+
+@pytest.fixture(scope="module")
+def held_env(tmp_path_factory):
+    """The lever env in the grasped mode, reached from the nominal start by the grasp."""
+    c = compile_task(ROOT / "tasks" / "lever.yaml", tmp_path_factory.mktemp("rollout"))
+    env = TaskEnv(c, actions=ActionSet.from_task(c, 0, 2))
+    q0 = nominal_start(c.symbols)
+    env.reset(options={"state": State(q0, np.zeros_like(q0), 0.0, c.graph.start)})
+    held = next(m.index for m in c.graph.modes if m.held())
+    for _ in range(4):
+        env.step(held)
+    assert env.state.mode == held
+    return env, held, c.graph.goal[0]
+
+
+def test_rollout_overrules_a_wrong_argmax(held_env) -> None:
+    env, held, goal = held_env
+    start = env.clone_state()
+    q = np.full(len(env.actions), -8.0)
+    q[held] = -5.0     # greedy: stay in the grasp (never reaches the goal)
+    q[goal] = -6.0     # second best: open the lever (reaches the goal in ~3 s)
+    policy = FixedQ(q, env.actions)
+    greedy = Decider(policy, env, RolloutConfig(enabled=False)).decide(env.observe())
+    assert greedy.action == held and greedy.scores == {}
+    dec = Decider(policy, env, RolloutConfig(actions=2, steps=4)).decide(env.observe())
+    assert dec.action == goal
+    assert dec.scores[goal] > dec.scores[held]
+    assert -4.0 <= dec.scores[goal] < 0.0   # reached within the rollout: no bootstrap
+    np.testing.assert_array_equal(env.state.q, start.q)  # the real state is untouched
+
+
+def test_back_and_forth_counts_a_b_a() -> None:
+    assert back_and_forth([1, 2, 1, 2, 2, 3]) == 2
+    assert back_and_forth([1, 1, 1]) == 0
+    assert back_and_forth([]) == 0

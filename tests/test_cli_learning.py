@@ -1,0 +1,93 @@
+"""``reactdsl train | run | evaluate`` end to end on a tiny budget, and their bad-input paths."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from reactdsl.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+LEVER = str(ROOT / "tasks" / "lever.yaml")
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("train")
+    res = runner.invoke(app, ["train", LEVER, "--quick", "--episodes", "4", "--epochs", "2",
+                              "--workers", "1", "-o", str(out / "run"), "--no-tensorboard"])
+    assert res.exit_code == 0, res.output
+    return out / "run"
+
+
+def test_train_writes_a_policy_and_resumes(trained: Path) -> None:
+    assert (trained / "policy.zip").is_file()
+    info = json.loads((trained / "train.json").read_text())
+    assert info["epochs"] == 2 and info["episodes"] == 4 and info["transitions"] > 0
+    again = runner.invoke(app, ["train", LEVER, "--quick", "--episodes", "4", "--epochs", "2",
+                                "--workers", "1", "-o", str(trained), "--no-tensorboard"])
+    assert again.exit_code == 0, again.output
+    assert json.loads((trained / "train.json").read_text())["transitions"] == \
+        info["transitions"]
+
+
+def test_run_writes_trajectory_and_picture(trained: Path, tmp_path: Path) -> None:
+    traj = tmp_path / "t.npz"
+    res = runner.invoke(app, ["run", LEVER, "--policy", str(trained / "policy.zip"),
+                              "--no-rollout", "--seed", "1", "-t", str(traj)])
+    assert res.exit_code in (0, 1), res.output  # 1: goal not reached by this untrained policy
+    assert "modes: lever=closed" in res.output
+    data = np.load(traj)
+    assert data["q"].shape[1] == 7 and len(data["t"]) == len(data["mode"]) > 0
+    assert traj.with_suffix(".png").stat().st_size > 1000
+
+
+def test_evaluate_reports_json(trained: Path, tmp_path: Path) -> None:
+    report = tmp_path / "e.json"
+    res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
+                              "--trials", "2", "--workers", "1", "--no-rollout", "-o",
+                              str(report)])
+    assert res.exit_code == 0, res.output
+    s = json.loads(report.read_text())["summary"]
+    assert s["trials"] == 2 and 0.0 <= s["success_rate"] <= 1.0 and s["rollout"] is False
+
+
+def test_bad_policy_file_is_exit_2(tmp_path: Path) -> None:
+    bad = tmp_path / "p.zip"
+    bad.write_text("not a zip")
+    for cmd in (["run", LEVER, "--policy", str(bad)],
+                ["evaluate", LEVER, "--policy", str(bad), "--trials", "1"]):
+        res = runner.invoke(app, cmd)
+        assert res.exit_code == 2
+        assert "not a reactdsl policy file" in res.output
+        assert "Traceback" not in res.output
+
+
+def test_bad_start_file_is_exit_2(trained: Path, tmp_path: Path) -> None:
+    start = tmp_path / "start.yaml"
+    start.write_text("q: {arm/no_such_joint: 1.0}\n")
+    res = runner.invoke(app, ["run", LEVER, "--policy", str(trained / "policy.zip"),
+                              "--start", str(start)])
+    assert res.exit_code == 2
+    assert "q.arm/no_such_joint: no such coordinate" in res.output
+
+
+def test_policy_of_another_task_is_exit_2(trained: Path) -> None:
+    res = runner.invoke(app, ["evaluate", str(ROOT / "tasks" / "dual.yaml"), "--policy",
+                              str(trained / "policy.zip"), "--trials", "1"])
+    assert res.exit_code == 2
+    assert "trained on task 'lever'" in res.output
+
+
+def test_invalid_task_is_exit_2(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nrobots: 3\n")
+    res = runner.invoke(app, ["train", str(bad), "--quick", "-o", str(tmp_path / "o")])
+    assert res.exit_code == 2
+    assert "bad.yaml:" in res.output
+    assert not (tmp_path / "o").exists()
