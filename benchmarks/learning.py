@@ -32,7 +32,7 @@ TASK = ROOT / "tasks" / "lever.yaml"
 def sub(script: str, *args: str) -> dict:
     res = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *args],
                          capture_output=True, text=True, check=True)
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    return json.loads(res.stdout[res.stdout.index("{"):])
 
 
 def decision_latency(policy_path: Path | None, decisions: int) -> dict:

@@ -11,9 +11,11 @@
   controller saw, inf when no pair was active), ``violation`` (largest hard-row violation of
   the tracked mode, m or rad), ``switches`` (mode switches in the decision), ``is_success``.
 
-Resets draw a valid random state in the start mode (``starts="start"``) or in a random mode
+``add_obstacle`` makes an obstacle appear for the rest of the episode (its collision rows enter
+every controller at once). Resets draw a valid random state in the start mode (``starts="start"``) or in a random mode
 (``starts="any"``, for offline data); ``reset(options={"state": State})`` starts from a given
-state instead. Registered as ``reactdsl/Task-v0``:
+state instead, and ``options={"world": World}`` avoids that world's obstacles (a rollout copy
+mirroring an env with run-time obstacles). Registered as ``reactdsl/Task-v0``:
 ``gymnasium.make("reactdsl/Task-v0", task="tasks/lever.yaml")``.
 """
 
@@ -30,6 +32,7 @@ from ..compiler import CompiledTask, compile_task
 from ..control.controller import Controller
 from ..sim.safety import violation
 from ..sim.simulator import Simulator
+from ..sim.obstacles import add_to_controller
 from ..sim.state import State
 from .actions import ActionSet
 from .goal import GoalSet
@@ -68,6 +71,8 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
         self.sim: Simulator | None = None
         self.recorder: list[tuple[float, np.ndarray, np.ndarray, int]] | None = None
         """Set to a list to record (t, q, q̇, mode) after every control step."""
+        self.world = compiled.world
+        """The world the controllers avoid (the task's plus run-time obstacles)."""
 
     @property
     def sampler(self) -> StartSampler:
@@ -91,8 +96,11 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
             state = self.sampler.sample_any(self.np_random)
         else:
             state = self.sampler.sample(self.np_random, options.get("mode"))
+        # run-time obstacles end with the episode, unless options["world"] says otherwise
+        self.use_world(options.get("world", self.compiled.world))
         self.controller.reset()
         self.sim = Simulator(self.compiled, self.controller, state)
+        self.sim.world = self.world
         return self.observe(), self._info(0, 0, 0, np.inf)
 
     def observe(self) -> np.ndarray:
@@ -129,6 +137,22 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
                 "t": s.t, "braked": braked, "clipped": clipped, "switches": switches,
                 "min_distance": float(min_d), "violation": violation(self.sim)[0],
                 "is_success": self.goal.reached(s)}
+
+    def add_obstacle(self, description: dict[str, Any]) -> None:
+        """An obstacle appears for the rest of the episode (task-file syntax); the next
+        ``reset`` returns to the task's obstacles."""
+        if self.sim is None:
+            raise RuntimeError("call reset() first")
+        self.sim.add_obstacle(description)
+        self.world = self.sim.world
+
+    def use_world(self, world) -> None:
+        """Avoid ``world``'s obstacles from now on."""
+        if world is not self.world:
+            self.world = world
+            add_to_controller(self.controller, world)
+        if self.sim is not None:
+            self.sim.world = world
 
     def clone_state(self) -> State:
         """A copy of the simulator state (for rollouts: ``reset(options={"state": …})``)."""

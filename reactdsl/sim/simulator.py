@@ -10,7 +10,8 @@ the graph, never (a jump is not a physical event).
 
 Disturbances: ``drop(object, placement)`` puts an object back to a rest state and switches
 the tracked mode accordingly (a part slips out of the gripper); ``set_state`` sets q, q̇ or
-t directly.
+t directly; ``add_obstacle`` makes an obstacle appear (``obstacles.py``): from the next step
+on, every controller keeps clear of it.
 """
 
 from __future__ import annotations
@@ -47,6 +48,15 @@ class Simulator:
         graph = compiled.graph
         self._neighbours = {m.index: set(graph.neighbours(m.index)) for m in graph.modes}
         self.last: StepResult | None = None
+        self.world = compiled.world
+        """The world the controller avoids: the task's, plus obstacles added at run time."""
+
+    def add_obstacle(self, description) -> None:
+        """An obstacle appears (task-file syntax, see ``obstacles.parse_obstacle``)."""
+        from .obstacles import add_to_controller, parse_obstacle, with_obstacle
+
+        self.world = with_obstacle(self.world, parse_obstacle(description))
+        add_to_controller(self.controller, self.world)
 
     def mode_holds(self, mode: int, state: State | None = None) -> bool:
         s = state or self.state

@@ -103,3 +103,15 @@ def test_an_episode_in_any_mode_covers_every_mode(lever) -> None:
     env = TaskEnv(lever, starts="any")
     seen = {env.reset(seed=s)[1]["mode"] for s in range(30)}
     assert seen == set(range(len(lever.graph.modes)))
+
+
+def test_an_obstacle_added_at_run_time_lasts_until_reset(lever) -> None:
+    env = TaskEnv(lever)
+    env.reset(seed=2)
+    before = len(env.controller.collisions.names)
+    env.add_obstacle({"name": "ball", "xyz": [0.3, -0.4, 0.6], "geometry": [{"sphere": 0.05}]})
+    assert len(env.controller.collisions.names) == before + 1
+    assert env.sim.world is env.world is not lever.world
+    env.step(0)
+    env.reset(seed=2)
+    assert len(env.controller.collisions.names) == before and env.world is lever.world

@@ -70,7 +70,8 @@ class Decider:
 
     def score(self, start: State, action: int) -> float:
         env = self._shadow()
-        obs, _ = env.reset(options={"state": start})
+        # obstacles that appeared at run time are in the rollouts too
+        obs, _ = env.reset(options={"state": start, "world": self.env.world})
         g, discount = 0.0, 1.0
         for _ in range(self.config.steps):
             obs, r, terminated, truncated, _ = env.step(action)
