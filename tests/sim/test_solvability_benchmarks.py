@@ -49,3 +49,55 @@ def test_dual_pick_handover_place(compiled) -> None:
     assert sim.state.t < 12.0
     assert sim.state.q[cube] > 0.3             # it went through the window
     assert abs(sim.state.q[cube + 2] - 0.185) < 2e-3   # resting on the right table top
+
+
+def _carry_target(sim: Simulator, box_x: int, xyz: list[float]) -> np.ndarray:
+    """A configuration of the current (held) mode with the box at ``xyz``: Gauss–Newton on
+    the mode's position equality rows plus the three box coordinates."""
+    ctl, s = sim.controller, sim.state
+    q = s.q.copy()
+    pos = ctl.rows.position[s.mode].equality
+    idx = np.arange(box_x, box_x + 3)
+    for _ in range(100):
+        f, jac, *_ = ctl.evaluate(s.mode, q, np.zeros_like(q), s.t)
+        r = np.concatenate([f.ravel()[pos], q[idx] - xyz])
+        if np.abs(r).max() < 1e-10:
+            break
+        a = np.vstack([np.asarray(jac)[pos], np.eye(len(q))[idx]])
+        q = q - np.linalg.lstsq(a, r, rcond=None)[0]
+    assert np.abs(r).max() < 1e-8
+    return q
+
+
+def _to_config(sim: Simulator, q: np.ndarray, seconds: float) -> None:
+    from reactdsl.control.targets import ConfigTarget
+
+    rob = sim.controller.robot
+    for _ in range(int(seconds / sim.dt)):
+        sim.step(ConfigTarget(q))
+        if np.abs(sim.state.q[rob] - q[rob]).max() < 2e-3 and np.abs(sim.state.qd).max() < 2e-2:
+            return
+
+
+def test_delta_three_boxes_onto_the_belt(compiled) -> None:
+    """Each box: suck it off its rotating carrier, carry it upstream on the belt side (a
+    configuration target: left alone, the belt's no-slip row drags the held box downstream
+    to the edge of the delta's reach, 8 mm short of the belt region), put it on the belt."""
+    c = compiled("delta")
+    labels = {m.label: m.index for m in c.graph.modes}
+    sim = _sim(c)
+    states = {"box1": "on_carrier", "box2": "on_carrier", "box3": "on_carrier"}
+    for k, box in enumerate(("box1", "box2", "box3"), start=1):
+        states[box] = f"suck{k}"
+        held = labels[", ".join(f"{b}={s}" for b, s in states.items())]
+        _to_mode(sim, held, 10.0)
+        assert sim.state.mode == held, (box, sim.state.t)
+        _to_config(sim, _carry_target(sim, c.world.index(f"{box}/x"), [-0.12, -0.27, 0.32]),
+                   6.0)
+        states[box] = "on_belt"
+        placed = labels[", ".join(f"{b}={s}" for b, s in states.items())]
+        _to_mode(sim, placed, 10.0)
+        assert sim.state.mode == placed, (box, sim.state.t)
+    assert sim.state.mode in c.graph.goal
+    assert sim.state.t < 40.0
+    assert sim.events.clipped == 0
