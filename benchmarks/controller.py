@@ -11,23 +11,34 @@ random targets, one per second, seeded) is simulated at the task's rate; every s
 - ``naive_step_us``: the same controller evaluating the constraint functions with the CasADi
   virtual machine and numpy arguments instead of the compiled C (the naive implementation);
 - ``daqp_vs_piqp_max_abs``: on the states of the default run, max |q̈_DAQP − q̈_PIQP| with
-  PIQP polished to its exact active set (agreement check of the hot-started backend).
+  PIQP polished to its exact active set (agreement check of the hot-started backend);
+- with ``--baseline DIR`` (the ``reactdsl/control`` folder of another checkout, e.g. a git
+  worktree of the previous commit: ``git worktree add /tmp/baseline HEAD``):
+  ``baseline_step_us`` (the same episode with that controller, in the same run),
+  ``speedup_vs_baseline`` and ``baseline_max_abs_qdd`` (max |Δq̈| of the two controllers
+  stepping through the default run's states in order). On a shared machine ``--repeat R``
+  alternates the default and baseline episodes R times and reports the medians.
 
     .venv/bin/python benchmarks/controller.py [task ...] [--seconds S]
+        [--baseline DIR [--repeat R]]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import importlib.util
 import json
 import platform
 import statistics
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 from reactdsl.compiler import _functions, compile_task, mode_function_name
+from reactdsl.control import targets as target_classes
 from reactdsl.control.controller import Controller
 from reactdsl.control.qp.piqp_backend import PiqpSolver
 from reactdsl.control.targets import ConfigTarget, ModeTarget
@@ -70,11 +81,35 @@ def episode(compiled, controller, seconds: float, seed: int):
     return statistics.median(times) / 1e3, states, sim.events
 
 
-def bench(name: str, seconds: float, out: Path) -> dict:
+def load_baseline(folder: Path) -> type:
+    """The ``Controller`` of another checkout's ``reactdsl/control`` folder, imported as the
+    package ``reactdsl._baseline_control`` (its relative imports of the rest of reactdsl
+    resolve to this checkout); its controller module is given this checkout's target classes,
+    so that both controllers take the same target objects."""
+    name = "reactdsl._baseline_control"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(
+            name, folder / "__init__.py", submodule_search_locations=[str(folder)])
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    ctl = importlib.import_module(f"{name}.controller")
+    ctl.ModeTarget, ctl.ConfigTarget = target_classes.ModeTarget, target_classes.ConfigTarget
+    return ctl.Controller
+
+
+def bench(name: str, seconds: float, out: Path, baseline: type | None = None,
+          repeat: int = 1) -> dict:
     compiled = compile_task(ROOT / "tasks" / f"{name}.yaml", out / name)
     rate = compiled.task.controller.rate_hz
-    default = Controller(compiled)
-    step_us, states, events = episode(compiled, default, seconds, 0)
+    runs, base_runs = [], []
+    for _ in range(repeat):
+        step_us, states, events = episode(compiled, Controller(compiled), seconds, 0)
+        runs.append(step_us)
+        if baseline is not None:
+            base_runs.append(episode(compiled, baseline(compiled), seconds, 0)[0])
+    step_us = statistics.median(runs)
     piqp_us, _, _ = episode(compiled, Controller(compiled, solver="piqp"), seconds, 0)
     naive_us, _, _ = episode(compiled, NaiveController(compiled), seconds, 0)
     reference = Controller(compiled, solver="piqp")
@@ -86,7 +121,7 @@ def bench(name: str, seconds: float, out: Path) -> dict:
         b = reference.step(s.mode, target, s.q, s.qd, s.t)
         if a.status == b.status == "solved":
             worst = max(worst, float(np.abs(a.qdd - b.qdd).max()))
-    return {
+    result = {
         "task": name, "nq": compiled.world.nq, "rate_hz": rate,
         "steps": len(states), "braked": events.braked, "clipped": events.clipped,
         "step_us": round(step_us, 1), "rt_factor": round(1e6 / rate / step_us, 1),
@@ -94,15 +129,34 @@ def bench(name: str, seconds: float, out: Path) -> dict:
         "speedup_vs_naive": round(naive_us / step_us, 2),
         "daqp_vs_piqp_max_abs": worst,
     }
+    if baseline is not None:
+        base_us = statistics.median(base_runs)
+        new, old = Controller(compiled), baseline(compiled)
+        diff = 0.0
+        for s, target in states:
+            a = new.step(s.mode, target, s.q, s.qd, s.t)
+            b = old.step(s.mode, target, s.q, s.qd, s.t)
+            diff = max(diff, float(np.abs(a.qdd - b.qdd).max()))
+        result.update({"baseline_step_us": round(base_us, 1),
+                       "speedup_vs_baseline": round(base_us / step_us, 2),
+                       "baseline_max_abs_qdd": diff,
+                       "repeat": repeat, "step_us_runs": [round(x, 1) for x in runs],
+                       "baseline_step_us_runs": [round(x, 1) for x in base_runs]})
+    return result
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("tasks", nargs="*", default=["lever", "dual", "pr2", "delta"])
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per run")
+    ap.add_argument("--baseline", type=Path, default=None,
+                    help="reactdsl/control folder of another checkout to time against")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="alternate the default and baseline episodes this many times")
     args = ap.parse_args()
     out = ROOT / "build" / "bench"
-    results = [bench(n, args.seconds, out) for n in args.tasks]
+    baseline = load_baseline(args.baseline.resolve()) if args.baseline else None
+    results = [bench(n, args.seconds, out, baseline, max(1, args.repeat)) for n in args.tasks]
     print(json.dumps({"benchmark": "controller", "machine": platform.machine(),
                       "results": results}, indent=1))
 

@@ -56,6 +56,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..world.assemble import World
+from . import native
 
 BRAKING_FRACTION = 0.5
 """β: share of a row's braking capacity the speed profile is designed for."""
@@ -78,6 +79,7 @@ class BrakingBarrier:
         self.lam = 1.0 / self.tau
         self.accel = np.asarray(accel, dtype=float)
         self.fraction = float(fraction)
+        self._native: tuple | bool | None = None      # kernel buffers (False: no kernels)
 
     def activation_braking(self, world: World) -> float:
         """a_act (m/s²) for the broad phase: β × median joint acceleration bound × LEVER_ARM
@@ -98,13 +100,101 @@ class BrakingBarrier:
         """r_k (m/s²): the rows ask d̈ ≥ r_k."""
         return braking_barrier(d - self.margin, dd, self.design(jd), self.tau)
 
+    def active_design(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """``(active(d, jd, dd), design(jd))`` from one product |J_d| a (the controller
+        needs both; the numbers are those of the two methods)."""
+        a = self.design(jd)
+        v = np.maximum(-dd, 0.0)
+        return d - self.margin < self.zone + v * (v / (2.0 * a) + SPEED_HORIZON), a
+
+    def required_design(self, d: np.ndarray, dd: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``required`` with the design decelerations a_k given (a_k ≥ MIN_BRAKING > 0 and
+        finite e, ė: nothing can make a NaN, so no floating-point guard is needed)."""
+        return _braking_barrier(d - self.margin, dd, a, self.tau)
+
+    # ---- the controller's collision rows (C kernels of ``native`` where available) ----
+    def select(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray
+               ) -> tuple[np.ndarray | None, np.ndarray]:
+        """(indices of the active rows, None when all are active; a_k of the active rows):
+        ``active`` and ``design`` (kernel ``rd_select``, else numpy: the same numbers)."""
+        k = self._kernel(len(d))
+        if k is None:
+            keep, a = self.active_design(d, jd, dd)
+            if keep.all():
+                return None, a
+            idx = np.flatnonzero(keep)
+            return idx, a[idx]
+        lib, buf, addr = k
+        kk = len(d)
+        buf["d"][:kk] = d
+        buf["jd"][:kk] = jd
+        buf["dd"][:kk] = dd
+        n = lib.rd_select(kk, len(self.accel), addr["d"], addr["jd"], addr["dd"],
+                          addr["accel"], self.margin, self.zone, self.fraction, MIN_BRAKING,
+                          SPEED_HORIZON, addr["keep"], addr["a"])
+        a = buf["a"][:n].copy()
+        return (None, a) if n == kk else (buf["keep"][:n].astype(int), a)
+
+    def rhs(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray, drift: np.ndarray,
+            a: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+        """The right-hand side ``drift − need`` of the collision rows ``−J_d q̈ ≤ drift − need``
+        (d̈ ≥ need): need = min(r_k, ĉ_k − CAPACITY_RESERVE |ĉ_k|), r_k the barrier with the
+        design decelerations ``a``, ĉ_k = Σ max(J_d lb, J_d ub) + drift the most the box
+        [lb, ub] of the step can give the row alone (kernel ``rd_rhs``, else numpy)."""
+        k = self._kernel(len(d))
+        if k is None:
+            need = self.required_design(d, dd, a)
+            cap = np.maximum(jd * lb, jd * ub).sum(axis=1) + drift
+            need = np.minimum(need, cap - CAPACITY_RESERVE * np.abs(cap))
+            return drift - need
+        lib, buf, addr = k
+        kk = len(d)
+        buf["d"][:kk] = d
+        buf["jd"][:kk] = jd
+        buf["dd"][:kk] = dd
+        buf["drift"][:kk] = drift
+        buf["a"][:kk] = a
+        buf["lb"][:] = lb
+        buf["ub"][:] = ub
+        lib.rd_rhs(kk, len(self.accel), addr["d"], addr["jd"], addr["dd"], addr["drift"],
+                   addr["a"], addr["lb"], addr["ub"], self.margin, self.tau, self.tau**2,
+                   CAPACITY_RESERVE, addr["rhs"])
+        return buf["rhs"][:kk].copy()
+
+    def _kernel(self, rows: int) -> tuple | None:
+        """(library, buffers, their addresses) for ``rows`` rows (None: numpy)."""
+        k = self._native
+        if k is False:
+            return None
+        if k is None or len(k[1]["d"]) < rows:
+            lib = native.library()
+            if lib is None:
+                self._native = False
+                return None
+            n, size = len(self.accel), max(16, 2 * rows)
+            buf = {name: np.zeros(size) for name in ("d", "dd", "drift", "a", "rhs")}
+            buf["jd"] = np.zeros((size, n))
+            buf["keep"] = np.zeros(size, dtype=np.int32)
+            buf["lb"], buf["ub"] = np.zeros(n), np.zeros(n)
+            buf["accel"] = np.ascontiguousarray(self.accel, dtype=float)
+            k = self._native = (lib, buf, {key: native.address(v) for key, v in buf.items()})
+        return k
+
 
 def braking_barrier(e: np.ndarray, ed: np.ndarray, a: np.ndarray | float, tau: float
                     ) -> np.ndarray:
     """r with ``ë ≥ r`` keeping ``ė + φ(e) ≥ 0`` (module docstring; e, ė, a elementwise)."""
-    delta = 0.5 * a * tau**2
     with np.errstate(invalid="ignore"):
-        root = np.sqrt(2.0 * a * (np.maximum(e, 0.0) + delta))
-        phi = np.where(e >= 0.0, root - np.sqrt(2.0 * a * delta), e / tau)
-        dphi = np.where(e >= 0.0, a / root, 1.0 / tau)
-    return -(ed + phi) / tau - dphi * ed
+        return _braking_barrier(e, ed, a, tau)
+
+
+def _braking_barrier(e: np.ndarray, ed: np.ndarray, a: np.ndarray | float, tau: float
+                     ) -> np.ndarray:
+    """``braking_barrier`` without the floating-point guard (a = 0 makes 0/0 there)."""
+    delta = 0.5 * a * tau**2
+    root = np.sqrt(2.0 * a * (np.maximum(e, 0.0) + delta))
+    pos = e >= 0.0
+    phi = np.where(pos, root - np.sqrt(2.0 * a * delta), e / tau)
+    dphi = np.where(pos, a / root, 1.0 / tau)
+    return (ed + phi) / -tau - dphi * ed          # (= −(ė + φ)/τ − φ' ė, exactly)

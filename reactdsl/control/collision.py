@@ -26,9 +26,17 @@ How it is computed, per call (``rows``):
    ``nᵀ J_x = s_j ∘ (nᵀ Jv + (x × n)ᵀ Jω)``.
 2. Broad phase: each geometry has a bounding sphere (``bounding_spheres``); pairs whose
    sphere lower bound ``‖c_a − c_b‖ − r_a − r_b`` is not below the activation distance are
-   skipped with one vectorised numpy test (no coal call).
-3. Exact distance (pinocchio ``computeDistance``, coal GJK/EPA) on the remaining pairs only,
-   then the activation filter on the exact d.
+   skipped without a coal call.
+3. Exact distance (coal GJK/EPA) on the remaining pairs only: they are activated in the
+   ``GeometryData`` and ``pin.computeDistances`` runs over them in one C++ loop (one Python
+   call per pair cost more than the distance itself); then the activation filter on the
+   exact d, and the rows from the witness points.
+
+Where it runs: with the C kernels of ``native`` (default where they build) steps 1–3 around
+the pinocchio/coal calls are two foreign calls, ``rd_broad`` and ``rd_witness``, which read
+the joint placements and the distance results in place through the views of ``pin_views``;
+otherwise the same formulas in numpy (``native_kernels=False`` forces it; the tests
+compare the two). Moving obstacles' placements and point motions are numpy in both.
 
 Approximations and conventions:
 
@@ -58,7 +66,8 @@ Approximations and conventions:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import ctypes
+from dataclasses import dataclass, field
 
 import coal
 import numpy as np
@@ -67,13 +76,19 @@ import pinocchio as pin
 from ..graph.collision_pairs import CollisionPlan
 from ..graph.modes import Mode, ModeGraph
 from ..world.assemble import World
+from . import native
 from .barrier import SPEED_HORIZON
 from .bounding_spheres import bounding_sphere
 from .capsule_fit import capsule_of
-from .moving_obstacle import FrameMotion, point_motion
+from .moving_obstacle import FLAT_P, FLAT_PD, FLAT_R, FLAT_W, FrameMotion, points_motion
+from .pin_views import NORMAL, POINT1, POINT2, D, DistanceResults, JointPlacements
 
 _EMPTY = np.zeros(0)
 _I4 = np.eye(4)
+
+
+def _empty() -> np.ndarray:
+    return _EMPTY
 
 
 @dataclass
@@ -91,6 +106,20 @@ class _ModePairs:
     local_center: np.ndarray  # (G, 4, 1) homogeneous sphere centre in the joint frame
     moving: list[tuple[int, int]]  # (slot in geoms, geometry index) of moving obstacles
     pair_list: list[int]     # pair_ids as Python ints
+    # filled by ``CollisionRows._finish_modes`` (joint slots index ``mask`` rows: 0 = world)
+    mask: np.ndarray = field(default_factory=_empty)  # (1 + J, nv) support masks
+    refs: list = field(default_factory=list)  # data.oMi[j] of ``joints`` (live references)
+    joint_ids: np.ndarray = field(default_factory=_empty)  # ``joints`` as an array
+    h: np.ndarray = field(default_factory=_empty)  # (1 + J, 4, 4) buffer: placements
+    geo_a: np.ndarray = field(default_factory=_empty)  # (P,) geometry a of each pair
+    geo_b: np.ndarray = field(default_factory=_empty)  # (P,) geometry b of each pair
+    slots: np.ndarray = field(default_factory=_empty)  # (2, P) joint slot of a, b
+    curv: np.ndarray = field(default_factory=_empty)  # (2, P) curvature radius of a, b (m)
+    frames: list[str] = field(default_factory=list)  # moving frames of the mode's obstacles
+    moving_geoms: list = field(default_factory=list)  # (slot, geometry, frame, local, centre)
+    moving_slots: np.ndarray = field(default_factory=_empty)  # (M,) moving obstacles' slots
+    moving_frame: np.ndarray = field(default_factory=_empty)  # (M,) their index in frames
+    pair_frame: np.ndarray = field(default_factory=_empty)  # (2, P) frame of a, b (−1: none)
 
 
 class CollisionRows:
@@ -102,15 +131,18 @@ class CollisionRows:
     ``"capsule"`` (default) replaces every mesh by a fitted capsule containing it
     (``capsule_fit``), ``"hull"`` by its convex hull (``convex_meshes=True``) or keeps the
     BVH (``convex_meshes=False``; ``convex_meshes`` only matters with ``"hull"``).
+    ``native_kernels``: use the C kernels of ``native`` where they load (else, or with
+    False, the numpy implementation: the same rows, to the last bits of the sums).
     """
 
     def __init__(self, world: World, collisions: CollisionPlan, graph: ModeGraph,
                  margin: float, activation_distance: float, *, convex_meshes: bool = True,
-                 link_shapes: str = "capsule"):
+                 link_shapes: str = "capsule", native_kernels: bool = True):
         if world.model.nq != world.model.nv:
             raise ValueError("collision rows need nq == nv (one coordinate per dof)")
         if activation_distance <= margin:
             raise ValueError("activation_distance must exceed margin")
+        self._bound = False            # until the views below exist (see ``_bind``)
         self.world = world
         self.margin = float(margin)
         self.activation_distance = float(activation_distance)
@@ -159,13 +191,21 @@ class CollisionRows:
         self.geometry_data = pin.GeometryData(self.geometry)
         self._pair_a = np.array([p.first for p in self.geometry.collisionPairs], dtype=int)
         self._pair_b = np.array([p.second for p in self.geometry.collisionPairs], dtype=int)
-        self._pair_info = [(int(self._joint[a]), int(self._joint[b]))
-                           for a, b in zip(self._pair_a, self._pair_b, strict=True)]
-        self._pair_geoms = [(int(a), int(b)) for a, b in zip(self._pair_a, self._pair_b,
-                                                             strict=True)]
         self._curvature = np.array([curvature_radius(go.geometry, r)
                                     for go, (_c, r) in zip(self.geometry.geometryObjects,
                                                            self._spheres, strict=True)])
+        self._finish_modes()
+        # zero-copy views of the joint placements and distance results (None: accessors);
+        # ``computeDistances`` over the activated candidates replaces one Python call per
+        # pair unless some geometry has collisions disabled (it would skip those pairs)
+        self._placements = JointPlacements.of(self.model, self.data)
+        self._results = None
+        if not any(go.disableCollision for go in self.geometry.geometryObjects):
+            self._results = DistanceResults.of(self.model, self.data, self.geometry,
+                                               self.geometry_data)
+        self._active = np.zeros((len(self.names), len(self.names)), dtype=bool)
+        self._kernels = _Kernels.build(self) if native_kernels else None
+        self._bound = True
         self.last_candidates = 0
         """Pairs that passed the bounding-sphere broad phase in the last ``rows`` call."""
         self.last_speed: np.ndarray = _EMPTY
@@ -205,6 +245,80 @@ class CollisionRows:
             moving=[(i, int(g)) for i, g in enumerate(geoms) if int(g) in self._moving_local],
             pair_list=[self._pair_id[p] for p in pairs])
 
+    # ---------------------------------------------------------------- data in place
+    @property
+    def data(self) -> pin.Data:
+        """pinocchio ``Data`` of the kinematics (assigning another one re-points the views
+        and kernels that read it in place)."""
+        return self._data
+
+    @data.setter
+    def data(self, data: pin.Data) -> None:
+        self._data = data
+        if self._bound:
+            self._bind()
+
+    def forget_warm_starts(self) -> None:
+        """Fresh coal query state: the next distances do not depend on earlier queries."""
+        self.geometry_data = pin.GeometryData(self.geometry)
+
+    @property
+    def geometry_data(self) -> pin.GeometryData:
+        """pinocchio ``GeometryData`` of the distance queries; assigning a fresh one (to
+        forget coal's GJK guesses, ``learn/data/episodes.py``) re-points the views and
+        kernels that read its results in place."""
+        return self._geometry_data
+
+    @geometry_data.setter
+    def geometry_data(self, geometry_data: pin.GeometryData) -> None:
+        self._geometry_data = geometry_data
+        if self._bound:
+            self._bind()
+
+    def _bind(self) -> None:
+        """After ``data`` or ``geometry_data`` changed: the joint references, the zero-copy
+        views and the kernels' addresses follow the new objects (views that no longer fit
+        are dropped, and with them the kernels: numpy then)."""
+        for mp in self.modes:
+            mp.refs = [self._data.oMi[j] for j in mp.joints]
+        self._placements = JointPlacements.of(self.model, self._data)
+        if self._results is not None:
+            self._results = self._results.moved_to(self._geometry_data)
+        if self._kernels is not None:
+            self._kernels = self._kernels.bind(self)
+
+    def _finish_modes(self) -> None:
+        """Per-mode arrays of the per-call work that need the complete geometry set-up
+        (joint placements of ``data``, curvature radii, moving frames)."""
+        for mp in self.modes:
+            nj = len(mp.joints)
+            mp.mask = np.zeros((nj + 1, self.model.nv))   # row 0: the universe (no motion)
+            if nj:
+                mp.mask[1:] = self._mask[mp.joints]
+            mp.refs = [self.data.oMi[j] for j in mp.joints]   # references: follow ``data``
+            mp.joint_ids = np.array(mp.joints, dtype=int)
+            mp.h = np.zeros((nj + 1, 4, 4))                   # homogeneous placements
+            mp.h[:, 3, 3] = 1.0
+            mp.h[0] = _I4
+            mp.geo_a, mp.geo_b = self._pair_a[mp.pair_ids], self._pair_b[mp.pair_ids]
+            mp.slots = np.stack((mp.joint_slot[mp.ia], mp.joint_slot[mp.ib])) \
+                if len(mp.ia) else np.zeros((2, 0), dtype=int)
+            mp.curv = self._curvature[mp.geoms][np.stack((mp.ia, mp.ib))] \
+                if len(mp.ia) else np.zeros((2, 0))
+            frames = sorted({self._moving_local[g][0] for _i, g in mp.moving})
+            mp.frames = frames
+            local_ids = {f: i for i, f in enumerate(frames)}
+            geo_frame = np.full(len(mp.geoms), -1)
+            mp.moving_geoms = []
+            for i, g in mp.moving:
+                frame, local = self._moving_local[g]
+                geo_frame[i] = local_ids[frame]
+                mp.moving_geoms.append((i, g, local_ids[frame], local, self._spheres[g][0]))
+            mp.moving_slots = np.array([i for i, _g in mp.moving], dtype=int)
+            mp.moving_frame = geo_frame[mp.moving_slots]
+            mp.pair_frame = np.stack((geo_frame[mp.ia], geo_frame[mp.ib])) \
+                if len(mp.ia) else np.zeros((2, 0), dtype=int)
+
     def _mode_of(self, mode: int | Mode) -> _ModePairs:
         return self.modes[mode.index if isinstance(mode, Mode) else int(mode)]
 
@@ -233,130 +347,192 @@ class CollisionRows:
         mp = self._mode_of(mode)
         nv = self.model.nv
         self.last_candidates = 0
-        if len(mp.pair_ids) == 0:
+        if len(mp.pair_list) == 0:
             self.last_pairs = mp.pair_ids
             return _EMPTY, np.zeros((0, nv)), _EMPTY, _EMPTY
-        model, data, gm, gd = self.model, self.data, self.geometry, self.geometry_data
-        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
-        pin.updateGeometryPlacements(model, data, gm, gd)
-        # broad phase: bounding-sphere centres in the world, one vectorised bound
+        data = self.data
+        pin.computeJointJacobiansTimeVariation(self.model, data, q, qd)
+        pin.updateGeometryPlacements(self.model, data, self.geometry, self.geometry_data)
+        flat = self._place_moving(mp, t) if mp.frames else None
+        if self._kernels is not None:
+            out = self._kernels.rows(mp, qd, flat, braking)
+            if out is not None:
+                return out
+        # spatial velocity and velocity-product acceleration (world origin) of the universe
+        # and of each of the mode's joints: (1 + J, 12)
+        vs = mp.mask @ (np.concatenate((data.J, data.dJ)) * qd).T
+        near, act = self._broad_phase(mp, vs, flat, braking)
+        self.last_candidates = len(near)
+        hit, found = self._distances(mp, near, act)
+        if not len(hit):
+            self.last_pairs = np.zeros(0, dtype=int)
+            return _EMPTY, np.zeros((0, nv)), _EMPTY, _EMPTY
+        return self._witness_rows(mp, hit, found, vs, qd, flat)
+
+    def _moving_motion(self, mp: _ModePairs, flat: np.ndarray) -> np.ndarray:
+        """(M, 7): world sphere centre, its velocity and ‖ω‖ of each moving obstacle of the
+        mode (as ``_broad_phase`` computes them)."""
+        gd = self.geometry_data
+        c = np.array([gd.oMg[g].act(cl) for _i, g, _fi, _local, cl in mp.moving_geoms])
+        fl = flat[mp.moving_frame]
+        wf = fl[:, FLAT_W]
+        v = fl[:, FLAT_PD] + _cross(wf, c - fl[:, FLAT_P])
+        return np.concatenate((c, v, np.sqrt(np.einsum("ij,ij->i", wf, wf))[:, None]), axis=1)
+
+    def _place_moving(self, mp: _ModePairs, t: float) -> np.ndarray:
+        """Evaluate the mode's moving frames at t (``FrameMotion.flat``, (F, 24)) and place
+        their obstacles (coal reads ``oMg``; ``updateGeometryPlacements`` put them at the
+        frames' rest pose)."""
+        flat = np.array([self._motions[f].flat(t) for f in mp.frames])
+        gd = self.geometry_data
+        for _i, g, fi, local, _c in mp.moving_geoms:
+            gd.oMg[g] = pin.SE3(flat[fi, FLAT_R].reshape(3, 3, order="F").copy(),
+                                flat[fi, FLAT_P].copy()) * local
+        return flat
+
+    def _broad_phase(self, mp: _ModePairs, vs: np.ndarray, flat: np.ndarray | None,
+                     braking: float | None) -> tuple[np.ndarray, np.ndarray]:
+        """(indices into the mode's pairs whose sphere bound is below their activation
+        distance, the activation distance of every pair) — see ``rows``."""
+        # bounding-sphere centres in the world
         if mp.joints:
-            oMi = data.oMi
-            h = np.array([_I4] + [oMi[j].homogeneous for j in mp.joints])
+            if self._placements is not None:
+                h = mp.h
+                placed = self._placements.array[mp.joint_ids]
+                h[1:, :3, :3] = placed[:, :9].reshape(-1, 3, 3).transpose(0, 2, 1)
+                h[1:, :3, 3] = placed[:, 9:]
+            else:
+                h = np.array([_I4] + [o.homogeneous for o in mp.refs])
             centers = np.matmul(h[mp.joint_slot], mp.local_center)[:, :3, 0]
         else:
             centers = mp.local_center[:, :3, 0].copy()
-        states = {}
-        if mp.moving:
-            for i, g in mp.moving:
-                frame, local = self._moving_local[g]
-                if frame not in states:
-                    states[frame] = self._motions[frame].at(t)
-                p, r = states[frame][0], states[frame][1]
-                m = pin.SE3(r, p) * local
-                gd.oMg[g] = m
-                centers[i] = m.act(self._spheres[g][0])
-        diff = centers[mp.ia] - centers[mp.ib]
-        lower = np.sqrt(np.einsum("ij,ij->i", diff, diff)) - mp.radius_sum
-        jac = data.J
-        va = self._mask @ (np.concatenate((jac, data.dJ)) * qd).T   # (nj, 12)
+        gd = self.geometry_data
+        for i, g, _fi, _local, c in mp.moving_geoms:
+            centers[i] = gd.oMg[g].act(c)
         if braking is None:
+            diff = centers[mp.ia] - centers[mp.ib]
+            lower = np.sqrt(np.einsum("ij,ij->i", diff, diff)) - mp.radius_sum
             act = np.full(len(lower), self.activation_distance)
             self.last_speed = np.zeros(len(lower))
         else:
-            speed = self._sphere_speed(mp, va, centers, states)
-            act = self.activation_distance + speed * (speed / (2.0 * braking) + SPEED_HORIZON)
-        near = np.flatnonzero(lower < act).tolist()
-        self.last_candidates = len(near)
-        # exact distances (coal via pinocchio; computeDistance clears the kept result)
-        ids, dist, pts_a, pts_b, nrm, jas, jbs = [], [], [], [], [], [], []
-        act = act.tolist()
-        info = self._pair_info
-        pair_ids = mp.pair_list
-        for k in near:
-            pid = pair_ids[k]
-            res = pin.computeDistance(gm, gd, pid)
-            d = res.min_distance
-            if d < act[k]:
-                ids.append(pid)
-                dist.append(d)
-                pts_a.append(res.getNearestPoint1())
-                pts_b.append(res.getNearestPoint2())
-                nrm.append(res.normal)
-                ja, jb = info[pid]
-                jas.append(ja)
-                jbs.append(jb)
-        kk = len(ids)
-        self.last_pairs = np.array(ids, dtype=int)
-        if not kk:
-            return _EMPTY, np.zeros((0, nv)), _EMPTY, _EMPTY
-        d = np.array(dist)
-        x = np.array(pts_a + pts_b)            # (2K, 3) witness points: p_a then p_b
-        n2 = np.array(nrm + nrm)               # coal: from a to b (sign flipped below)
-        nn = np.einsum("ij,ij->i", n2, n2)
-        if not (np.abs(nn - 1.0) < 1e-6).all():
-            n2 = self._fix_normals(d, n2, x, kk, nn)
-        n2 *= -1.0                             # from b to a
-        jab = np.array(jas + jbs)
-        # spatial velocity V_j and velocity-product acceleration A_j of every joint (world
-        # origin), then per witness point: F = [n; x × n] so that nᵀ J_x = s_j ∘ (Fᵀ J)
-        vj = va[jab]
-        w = vj[:, 3:6]
-        xn = _cross(x, n2)
-        f = np.concatenate((n2, xn), axis=1)
-        side = (f @ jac) * self._mask[jab]
-        rows = side[:kk] - side[kk:]
-        # n·a_x = Fᵀ A_j + n·(ω × v_x),  v_x = V_lin + ω × x
-        vx = vj[:, :3] + _cross(w, x)
-        acc = np.einsum("ij,ij->i", f, vj[:, 6:]) + np.einsum("ij,ij->i", n2, _cross(w, vx))
-        drift = acc[:kk] - acc[kk:]
-        # witness points slide over curved surfaces: a rigid point on a surface of
-        # curvature radius ρ overestimates d̈ by ρ |ω × n|² (exact for spheres)
-        geo = np.array([self._pair_geoms[pid] for pid in ids]).T.reshape(-1)
-        drift -= (self._curvature[geo] * np.einsum("ij,ij->i", c := _cross(w, n2), c)
-                  ).reshape(2, kk).sum(axis=0)
-        dd = rows @ qd
-        if states:
-            self._moving_terms(states, x, n2, kk, dd, drift)
-        return d, rows, dd, drift
-
-    def _sphere_speed(self, mp: _ModePairs, va: np.ndarray, centers: np.ndarray, states
-                      ) -> np.ndarray:
-        """Per pair, a bound on the speed of any point of a's sphere relative to any point of
-        b's: ``‖v_ca − v_cb‖ + ‖ω_a‖ r_a + ‖ω_b‖ r_b`` (m/s), hence on −ḋ."""
-        g = len(mp.geoms)
-        v = np.zeros((g, 3))
-        wn = np.zeros(g)
-        if mp.joints:
-            vs = va[[0] + mp.joints]               # row 0: universe (zero velocity)
-            vs[0] = 0.0
-            vg = vs[mp.joint_slot]
+            # centre velocities v = V_lin + ω × c, ‖ω‖ (moving obstacles: their frame's)
+            vg = vs[mp.joint_slot]                     # slot 0: the universe, at rest
             w = vg[:, 3:6]
             v = vg[:, :3] + _cross(w, centers)
             wn = np.sqrt(np.einsum("ij,ij->i", w, w))
-        for i, gi in mp.moving:
-            st = states[self._moving_local[gi][0]]
-            v[i] = point_motion(st, centers[i])[0]
-            wn[i] = float(np.sqrt(st[3] @ st[3]))
-        dv = v[mp.ia] - v[mp.ib]
-        self.last_speed = (np.sqrt(np.einsum("ij,ij->i", dv, dv)) + wn[mp.ia] * mp.radius[mp.ia]
-                           + wn[mp.ib] * mp.radius[mp.ib])
-        return self.last_speed
+            if flat is not None:
+                ms = mp.moving_slots
+                fl = flat[mp.moving_frame]
+                wf = fl[:, FLAT_W]
+                v[ms] = fl[:, FLAT_PD] + _cross(wf, centers[ms] - fl[:, FLAT_P])
+                wn[ms] = np.sqrt(np.einsum("ij,ij->i", wf, wf))
+            # both pair differences (centres, centre velocities) at once
+            cv = np.concatenate((centers, v), axis=1).reshape(-1, 2, 3)
+            diff = cv[mp.ia] - cv[mp.ib]
+            norms = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+            lower = norms[:, 0] - mp.radius_sum
+            wr = wn * mp.radius
+            # sphere-speed bound ‖v_ca − v_cb‖ + ‖ω_a‖ r_a + ‖ω_b‖ r_b on −ḋ
+            speed = norms[:, 1] + wr[mp.ia] + wr[mp.ib]
+            self.last_speed = speed
+            act = self.activation_distance + speed * (speed / (2.0 * braking) + SPEED_HORIZON)
+        return np.flatnonzero(lower < act), act
 
-    def _moving_terms(self, states, x, n2, kk, dd, drift) -> None:
-        """Add the moving obstacles' point velocity/acceleration to ḋ and the drift."""
-        for k, pid in enumerate(self.last_pairs):
-            for g, i, sign in ((self._pair_a[pid], k, 1.0), (self._pair_b[pid], kk + k, -1.0)):
-                if int(g) in self._moving_local:
-                    vo, ao = point_motion(states[self._moving_local[int(g)][0]], x[i])
-                    dd[k] += sign * (n2[k] @ vo)
-                    drift[k] += sign * (n2[k] @ ao)
+    def _distances(self, mp: _ModePairs, near: np.ndarray, act: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """Exact distances of the candidates ``near`` (coal via pinocchio; computeDistance
+        clears the kept result): (mode pair indices whose d is below their activation
+        distance ``act``, their ``[d, n, p1, p2]`` rows as in ``pin_views``)."""
+        if self._results is not None:
+            # one C++ loop over the candidates, activated for this call only
+            active = self._active
+            active[:] = False
+            active[mp.geo_a[near], mp.geo_b[near]] = True
+            self.geometry_data.setActiveCollisionPairs(self.geometry, active, True)
+            pin.computeDistances(self.geometry, self.geometry_data)
+            found = self._results.array[mp.pair_ids[near]]
+            within = found[:, D] < act[near]
+            return near[within], found[within]
+        hits: list[int] = []
+        found_l: list[np.ndarray] = []
+        gm, gd, pair_list = self.geometry, self.geometry_data, mp.pair_list
+        distance = pin.computeDistance
+        act_l = act.tolist()
+        for k in near.tolist():
+            res = distance(gm, gd, pair_list[k])
+            d = res.min_distance
+            if d < act_l[k]:
+                hits.append(k)
+                found_l.append(np.concatenate(([d], res.normal, res.getNearestPoint1(),
+                                               res.getNearestPoint2())))
+        if not hits:
+            return np.zeros(0, dtype=int), np.zeros((0, 10))
+        return np.array(hits), np.array(found_l)
 
-    def _fix_normals(self, d, n2, x, kk, nn) -> np.ndarray:
-        """Normals (coal's a→b sense) where coal gives none (BVH meshes): from the witness
-        points, else from the bounding-sphere centres' world offset (geometry placements)."""
-        n = n2[:kk].copy()
-        for k in np.flatnonzero(~(np.abs(nn[:kk] - 1.0) < 1e-6)):
+    def _witness_rows(self, mp: _ModePairs, hit: np.ndarray, found: np.ndarray,
+                      vs: np.ndarray, qd: np.ndarray, flat: np.ndarray | None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(d, J_d, ḋ, drift)`` of the mode's pairs ``hit`` from their distance results
+        ``found`` (``[d, n, p1, p2]`` rows)."""
+        kk = len(hit)
+        self.last_pairs = mp.pair_ids[hit]
+        d = found[:, D].copy()
+        x = np.concatenate((found[:, POINT1], found[:, POINT2]))  # (2K, 3): p_a then p_b
+        n = found[:, NORMAL]                   # coal: from a to b (sign flipped below)
+        nn = np.einsum("ij,ij->i", n, n)
+        if not np.abs(nn - 1.0).max() < 1e-6:  # (NaN: not unit either)
+            n = self._fix_normals(d, n, x, kk, nn)
+        n = -n                                 # from b to a
+        n2 = np.concatenate((n, n))            # the normal of each witness point's row
+        # per witness point: F = [n; x × n] so that nᵀ J_x = s_j ∘ (Fᵀ J), with the spatial
+        # velocity V_j and velocity-product acceleration A_j of its joint (world origin)
+        slots = mp.slots.take(hit, axis=1).ravel()
+        vj = vs[slots]
+        w = vj[:, 3:6]
+        # x × n, ω × x and ω × n in one product (rows 0:2K, 2K:4K, 4K:6K)
+        k2 = 2 * kk
+        prod = _cross(np.concatenate((x, w, w)), np.concatenate((n2, x, n2)))
+        f = np.concatenate((n2, prod[:k2]), axis=1)
+        side = (f @ self.data.J) * mp.mask[slots]
+        rows = side[:kk] - side[kk:]
+        # n·a_x = Fᵀ A_j + n·(ω × v_x),  v_x = V_lin + ω × x
+        vx = vj[:, :3] + prod[k2:2 * k2]
+        acc = np.einsum("ij,ij->i", f, vj[:, 6:]) + np.einsum("ij,ij->i", n2, _cross(w, vx))
+        # witness points slide over curved surfaces: a rigid point on a surface of
+        # curvature radius ρ overestimates d̈ by ρ |ω × n|² (exact for spheres)
+        c = prod[2 * k2:]
+        slide = mp.curv.take(hit, axis=1).ravel() * np.einsum("ij,ij->i", c, c)
+        drift = acc[:kk] - acc[kk:]
+        drift -= slide[:kk] + slide[kk:]
+        dd = rows @ qd
+        if flat is not None:
+            self._moving_terms(mp, hit, flat, x, n, kk, dd, drift)
+        return d, rows, dd, drift
+
+    def _moving_terms(self, mp: _ModePairs, hit: np.ndarray, flat: np.ndarray, x: np.ndarray,
+                      n: np.ndarray, kk: int, dd: np.ndarray, drift: np.ndarray) -> None:
+        """Add the moving obstacles' point velocity/acceleration to ḋ and the drift (n: the
+        rows' normals, b to a): ``± nᵀ v_o`` and ``± nᵀ a_o`` for a moving a (+) or b (−)."""
+        frames = mp.pair_frame[:, hit]
+        for side in (0, 1):
+            ks = np.flatnonzero(frames[side] >= 0)
+            if not len(ks):
+                continue
+            vo, ao = points_motion(flat[frames[side, ks]], x[side * kk + ks])
+            nk = n[ks]
+            if side == 0:
+                dd[ks] += np.einsum("ij,ij->i", nk, vo)
+                drift[ks] += np.einsum("ij,ij->i", nk, ao)
+            else:
+                dd[ks] -= np.einsum("ij,ij->i", nk, vo)
+                drift[ks] -= np.einsum("ij,ij->i", nk, ao)
+
+    def _fix_normals(self, d, n, x, kk, nn) -> np.ndarray:
+        """Normals (coal's a→b sense, (K, 3)) where coal gives none (BVH meshes): from the
+        witness points, else from the bounding-sphere centres' world offset (geometry
+        placements)."""
+        n = n.copy()
+        for k in np.flatnonzero(~(np.abs(nn - 1.0) < 1e-6)):
             v = x[kk + k] - x[k]                      # a → b
             if d[k] < 0:
                 v = -v
@@ -369,7 +545,146 @@ class CollisionRows:
             if v @ v < 1e-18:
                 v = np.array([0.0, 0.0, -1.0])
             n[k] = v / np.sqrt(v @ v)
-        return np.concatenate((n, n))
+        return n
+
+
+class _Kernels:
+    """The C kernels of ``native`` for ``CollisionRows.rows``: per-mode ``rd_mode``
+    structures, the ``rd_world`` of this instance's pinocchio/coal arrays and the output
+    buffers (sized for the largest mode). Needs the zero-copy views of ``pin_views`` and
+    Jacobians stored column-major (pinocchio's), else ``build`` returns None."""
+
+    def __init__(self, rows: CollisionRows, lib) -> None:
+        self.lib, self.owner = lib, rows
+        nv, ng = rows.model.nv, len(rows.names)
+        modes = rows.modes
+        p_max = max([len(mp.pair_ids) for mp in modes] + [1])
+        g_max = max([len(mp.geoms) for mp in modes] + [1])
+        s_max = max([len(mp.joints) + 1 for mp in modes])
+        i32 = np.int32
+        self.keep: list[np.ndarray] = []          # arrays the structures point into
+
+        def arr(a: np.ndarray, dtype: type = float) -> int:
+            a = np.ascontiguousarray(a, dtype=dtype)
+            self.keep.append(a)
+            return native.address(a)
+
+        self.modes: dict[int, tuple[native.Mode, int]] = {}   # by id of the _ModePairs
+        for mp in modes:
+            st = native.Mode(
+                P=len(mp.pair_ids), G=len(mp.geoms), S=len(mp.joints) + 1, nv=nv, ng=ng,
+                slot_joint=arr(np.array([0] + mp.joints), i32),
+                geo_slot=arr(mp.joint_slot, i32),
+                local_center=arr(mp.local_center[:, :3, 0].reshape(-1, 3)),
+                radius=arr(mp.radius), ia=arr(mp.ia, i32), ib=arr(mp.ib, i32),
+                radius_sum=arr(mp.radius_sum), geo_a=arr(mp.geo_a, i32),
+                geo_b=arr(mp.geo_b, i32), pair_ids=arr(mp.pair_ids, i32),
+                slot_a=arr(mp.slots[0], i32), slot_b=arr(mp.slots[1], i32),
+                curv_a=arr(mp.curv[0]), curv_b=arr(mp.curv[1]), mask=arr(mp.mask))
+            self.modes[id(mp)] = (st, ctypes.addressof(st))
+        self.vs, self.centers, self.vel = np.zeros((s_max, 12)), np.zeros((g_max, 3)), \
+            np.zeros((g_max, 3))
+        self.wr = np.zeros(g_max)
+        self.world = native.World(
+            vs=native.address(self.vs), centers=native.address(self.centers),
+            vel=native.address(self.vel), wr=native.address(self.wr),
+            active=native.address(rows._active))
+        self.world_at = ctypes.addressof(self.world)
+        self.active = rows._active                    # the structure holds its address
+        self.bind(rows)
+        self.qd = np.zeros(nv)
+        m_max = max([len(mp.moving_geoms) for mp in modes] + [1])
+        self.mslot, self.mcv = np.zeros(m_max, dtype=i32), np.zeros((m_max, 7))
+        self.act, self.speed = np.zeros(p_max), np.zeros(p_max)
+        self.near, self.hit = np.zeros(p_max, dtype=i32), np.zeros(p_max, dtype=i32)
+        self.d, self.dd, self.drift = np.zeros(p_max), np.zeros(p_max), np.zeros(p_max)
+        self.jd = np.zeros((p_max, nv))
+        self.xa, self.xb, self.nrm = (np.zeros((p_max, 3)) for _ in range(3))
+        a = native.address
+        self.broad_out = (a(self.act), a(self.speed), a(self.near))
+        self.witness_out = (a(self.near), a(self.act), a(self.hit), a(self.d), a(self.jd),
+                            a(self.dd), a(self.drift), a(self.xa), a(self.xb), a(self.nrm))
+        self.moving_in = (a(self.mslot), a(self.mcv))
+        self.qd_at = a(self.qd)
+
+    @staticmethod
+    def usable(rows: CollisionRows) -> bool:
+        """Whether the kernels can read ``rows``' arrays in place: the zero-copy views exist,
+        pinocchio's Jacobians are column-major views of matrices that stay where they are,
+        and no geometry is a BVH mesh (coal may give it no normal: the numpy path repairs
+        that)."""
+        if (rows._placements is None or rows._results is None
+                or any(isinstance(go.geometry, coal.BVHModelBase)
+                       for go in rows.geometry.geometryObjects)):
+            return False
+        for name in ("J", "dJ"):
+            a, b = getattr(rows.data, name), getattr(rows.data, name)
+            if a.flags.owndata or not a.flags.f_contiguous or a.ctypes.data != b.ctypes.data:
+                return False
+        return True
+
+    @classmethod
+    def build(cls, rows: CollisionRows) -> _Kernels | None:
+        """The kernels for ``rows``, or None where they do not apply (``usable``) or do not
+        load."""
+        if not cls.usable(rows):
+            return None
+        lib = native.library()
+        return None if lib is None else cls(rows, lib)
+
+    def bind(self, rows: CollisionRows) -> _Kernels | None:
+        """Point ``rd_world`` at ``rows``' current pinocchio/coal arrays (self), or None when
+        they can no longer be read in place."""
+        if not self.usable(rows):
+            return None
+        results, placements = rows._results, rows._placements
+        assert results is not None and placements is not None
+        w = self.world
+        w.placements = native.address(placements.array)
+        w.J, w.dJ = rows.data.J.ctypes.data, rows.data.dJ.ctypes.data
+        w.results, w.stride = results.array.ctypes.data, results.array.strides[0] // 8
+        self.owners = (rows.data, placements, results)   # keep what the addresses point into
+        return self
+
+    def rows(self, mp: _ModePairs, qd: np.ndarray, flat: np.ndarray | None,
+             braking: float | None
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """``CollisionRows.rows`` after the kinematics and placements (None: a normal is
+        not a unit vector, use the numpy path, which repairs it)."""
+        owner, lib = self.owner, self.lib
+        st, st_at = self.modes[id(mp)]
+        self.qd[:] = qd
+        nm = 0
+        if flat is not None:
+            nm = len(mp.moving_geoms)
+            self.mslot[:nm] = mp.moving_slots
+            self.mcv[:nm] = owner._moving_motion(mp, flat)
+        count = lib.rd_broad(st_at, self.world_at, self.qd_at, owner.activation_distance,
+                             float(braking) if braking is not None else 0.0, SPEED_HORIZON,
+                             nm, *self.moving_in, *self.broad_out)
+        owner.last_candidates = count
+        owner.last_speed = self.speed[:st.P].copy()
+        nv = owner.model.nv
+        if not count:
+            owner.last_pairs = np.zeros(0, dtype=int)
+            return _EMPTY, np.zeros((0, nv)), _EMPTY, _EMPTY
+        gd = owner.geometry_data
+        gd.setActiveCollisionPairs(owner.geometry, owner._active, True)
+        pin.computeDistances(owner.geometry, gd)
+        kk = lib.rd_witness(st_at, self.world_at, self.qd_at, count, *self.witness_out)
+        if kk < 0:
+            return None
+        if not kk:
+            owner.last_pairs = np.zeros(0, dtype=int)
+            return _EMPTY, np.zeros((0, nv)), _EMPTY, _EMPTY
+        hit = self.hit[:kk].astype(int)
+        owner.last_pairs = mp.pair_ids[hit]
+        d, rows, dd, drift = (self.d[:kk].copy(), self.jd[:kk].copy(), self.dd[:kk].copy(),
+                              self.drift[:kk].copy())
+        if flat is not None:
+            owner._moving_terms(mp, hit, flat, np.concatenate((self.xa[:kk], self.xb[:kk])),
+                                self.nrm[:kk], kk, dd, drift)
+        return d, rows, dd, drift
 
 
 _I1 = np.array([1, 2, 0])

@@ -27,6 +27,15 @@ held object stays held) and the collision rows softened by slacks of weight 10�
 ``auto``: DAQP, then PIQP — PIQP alone reported some feasible held-cube QPs infeasible), then,
 if that fails too, q̈ = clip(−q̇/τ) within the box. It never returns NaN and reports what
 happened.
+
+Cost of a step (issue #4 item 7). Everything that depends only on (σ, kind of target) is
+kept in a ``_Plan``: the row selections and, without target equalities (or for k_q'),
+H itself, which DAQP then neither compares nor refactors. The box, the collision rows
+(broad phase, witness points) and their barrier run in the C kernels of ``native`` where
+they build, numpy otherwise (the same formulas; ``tests/control/test_native.py``), and the
+QP is handed over without the checks of the ``QP`` constructor (``QP.trusted``). What is
+left per step is ~2 evaluations of the compiled mode functions, pinocchio's kinematics,
+coal's distances, DAQP and a few dozen small numpy operations.
 """
 
 from __future__ import annotations
@@ -36,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiler import CompiledTask
-from .barrier import CAPACITY_RESERVE, BrakingBarrier
+from .barrier import BrakingBarrier
 from .collision import CollisionRows
 from .drift_observer import DriftObserver
 from .limits import AccelerationBounds
@@ -47,6 +56,28 @@ from .targets import ConfigTarget, ModeTarget, Target
 
 BRAKE_SLACK_WEIGHT = 1e4
 """Weight of collision-row slacks when braking: violation is allowed only when unavoidable."""
+_EMPTY = np.zeros(0)
+_EMPTY.flags.writeable = False
+
+
+@dataclass
+class _Plan:
+    """What the QP of one (mode σ, target) pair keeps from step to step.
+
+    Rows index ``Controller._rows`` of σ (``eq``, ``ineq``) and of σ' (``t_eq``: least
+    squares, ``t_ineq``: with slacks); ``target`` is σ' when it has rows σ lacks (else no
+    evaluation of σ'), ``config`` marks k_q'. ``hessian`` is H when it does not depend on
+    the state (read-only), ``neg_eye`` the −I of the k slack columns."""
+
+    eq: np.ndarray
+    ineq: np.ndarray
+    target: int | None
+    t_eq: np.ndarray
+    t_ineq: np.ndarray
+    k: int
+    hessian: np.ndarray | None
+    neg_eye: np.ndarray
+    config: bool
 
 
 @dataclass
@@ -100,51 +131,109 @@ class Controller:
         self._last: tuple[float, np.ndarray] | None = None
         self._fns = [compiled.mode_function(k) for k in range(len(compiled.graph.modes))]
         self._t = np.zeros(1)
+        self._plans: dict[tuple[int, int], _Plan] = {}
+        self._minus_inf: dict[int, np.ndarray] = {}
+        self._no_rows = np.zeros((0, self.nq))
+        self._no_rows.flags.writeable = False
+        self._robot_float = self.robot.astype(float)
+        self._n_robot = int(self.robot.sum())
 
     def reset(self) -> None:
-        """Forget the previous step (the state jumped: a new episode or a disturbance)."""
+        """Forget everything carried from one step to the next (the state jumped: a new
+        episode or a disturbance): the previous q̈, the drift observer, the QP solvers' working
+        sets (DAQP hot-starts from the last one) and coal's GJK guesses. After a reset the
+        steps depend on the state alone, not on what ran before (measured: without the last
+        two, the same episode differed by ~1e-31 in q̇ after one decision, then by more)."""
         self._last = None
         self.observer.reset()
+        self.solver.reset()
+        self.brake_solver.reset()
+        if self.collisions is not None:
+            self.collisions.forget_warm_starts()
 
     # ---- evaluation ----------------------------------------------------------------------
     def evaluate(self, mode: int, q: np.ndarray, qd: np.ndarray, t: float):
         """``(f, J, ḟ, f̈₀, g, G, ġ₀)`` of a mode at the state (views: copy to keep)."""
-        self._t[0] = t
-        return self._fns[mode].call_views(q, qd, self._t)
+        fn = self._fns[mode]
+        inputs = fn.inputs
+        try:
+            # the compiled function's own fastest path (``CompiledFunction``: write the input
+            # buffers, ``eval``, read the outputs); ``call_views`` also reshapes odd inputs
+            inputs[0][...] = q
+            inputs[1][...] = qd
+            inputs[2][...] = t
+        except ValueError:
+            self._t[0] = t
+            return fn.call_views(q, qd, self._t)
+        fn.eval()
+        return fn.outputs
 
-    def _hard(self, mode: int, q, qd, t):
+    def _rows(self, mode: int, q: np.ndarray, qd: np.ndarray, t: float
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """All rows of a mode as ``rows q̈ (= or ≤) rhs``: ``[J; G]`` and
+        ``[−Kp f − Kd ḟ − f̈₀; −g/τ − ġ₀]`` (fresh arrays, position rows first)."""
         f, jac, fd, fdd0, g, big_g, gd0 = self.evaluate(mode, q, qd, t)
         b = -self.kp * f.ravel() - self.kd * fd.ravel() - fdd0.ravel()
         bv = -g.ravel() / self.tau - gd0.ravel()
-        pos, vel = self.rows.position[mode].equality, self.rows.velocity[mode].equality
-        a_rows = np.vstack([jac[pos], big_g[vel]])
-        a_rhs = np.concatenate([b[pos], bv[vel]])
-        c_rows = np.vstack([jac[~pos], big_g[~vel]])
-        c_rhs = np.concatenate([b[~pos], bv[~vel]])
-        return a_rows, a_rhs, c_rows, c_rhs
+        return np.concatenate((jac, big_g)), np.concatenate((b, bv))
 
-    def _target(self, current: int, target: Target, q, qd, t):
-        """(least-squares rows M, rhs m; inequality rows D, rhs e) of the target."""
-        n = self.nq
+    def _plan(self, mode: int, target: Target) -> _Plan:
+        """The cached ``_Plan`` of mode σ with this kind of target."""
         if isinstance(target, ConfigTarget):
-            m_rhs = (-self.kp * (q - target.q) - self.kd * qd)[self.robot]
-            return self._robot_rows, m_rhs, np.zeros((0, n)), np.zeros(0)
-        assert isinstance(target, ModeTarget)
-        if target.mode == current:
-            return np.zeros((0, n)), np.zeros(0), np.zeros((0, n)), np.zeros(0)
-        prow, vrow = self.rows.target_rows(current, target.mode)
-        f, jac, fd, fdd0, g, big_g, gd0 = self.evaluate(target.mode, q, qd, t)
-        b = -self.kp * f.ravel() - self.kd * fd.ravel() - fdd0.ravel()
-        bv = -g.ravel() / self.tau - gd0.ravel()
-        pos = self.rows.position[target.mode].equality
-        vel = self.rows.velocity[target.mode].equality
-        peq, pin_ = prow[pos[prow]], prow[~pos[prow]]
-        veq, vin = vrow[vel[vrow]], vrow[~vel[vrow]]
-        m_rows = np.vstack([jac[peq], big_g[veq]])
-        m_rhs = np.concatenate([b[peq], bv[veq]])
-        d_rows = np.vstack([jac[pin_], big_g[vin]])
-        d_rhs = np.concatenate([b[pin_], bv[vin]])
-        return m_rows, m_rhs, d_rows, d_rhs
+            key: tuple[int, int] = (mode, -1)
+        else:
+            assert isinstance(target, ModeTarget)
+            key = (mode, target.mode)
+        plan = self._plans.get(key)
+        if plan is None:
+            plan = self._plans[key] = self._make_plan(mode, key[1])
+        return plan
+
+    def _make_plan(self, mode: int, target: int) -> _Plan:
+        """Row selections of σ = ``mode`` and σ' = ``target`` (−1: a configuration target),
+        and the cost when it does not depend on the state."""
+        n = self.nq
+        pos, vel = self.rows.position[mode].equality, self.rows.velocity[mode].equality
+        eq = np.concatenate((pos, vel))
+        none = np.zeros(0, dtype=int)
+        t_mode, t_eq, t_in = None, none, none
+        if target >= 0 and target != mode:
+            prow, vrow = self.rows.target_rows(mode, target)
+            tpos = self.rows.position[target].equality
+            tvel = self.rows.velocity[target].equality
+            shift = len(tpos)                      # velocity rows follow the position rows
+            t_eq = np.concatenate((prow[tpos[prow]], shift + vrow[tvel[vrow]])).astype(int)
+            t_in = np.concatenate((prow[~tpos[prow]], shift + vrow[~tvel[vrow]])).astype(int)
+            if len(prow) + len(vrow):
+                t_mode = target
+        k = len(t_in)
+        hessian = None
+        if target < 0 or not len(t_eq):
+            # no target equalities, or k_q' (M: the robot rows of the identity): H is the
+            # same at every step; kept read-only so the solver may recognise it
+            m_rows = self._robot_rows if target < 0 else np.zeros((0, n))
+            hessian = self._hessian(m_rows, k)
+            hessian.flags.writeable = False
+        return _Plan(eq=np.flatnonzero(eq), ineq=np.flatnonzero(~eq), target=t_mode,
+                     t_eq=t_eq, t_ineq=t_in, k=k, hessian=hessian,
+                     neg_eye=-np.eye(k), config=target < 0)
+
+    def _hessian(self, m_rows: np.ndarray, k: int) -> np.ndarray:
+        """H of ``w_a‖q̈‖² + w_0‖q̈ + q̇/τ‖² + w_s‖M q̈ − m‖² + w_s‖ε‖²`` (½xᵀHx form)."""
+        n = self.nq
+        h = np.zeros((n + k, n + k))
+        h[:n, :n] = 2 * self.w_slack * (m_rows.T @ m_rows)
+        h[np.arange(n), np.arange(n)] += 2 * (self.w_acc + self.w_zero)
+        h[np.arange(n, n + k), np.arange(n, n + k)] = 2 * self.w_slack
+        return h
+
+    def _no_lower(self, m: int) -> np.ndarray:
+        """−inf (m,), read-only and shared: the lower bounds of the inequality rows."""
+        v = self._minus_inf.get(m)
+        if v is None:
+            v = self._minus_inf[m] = np.full(m, -np.inf)
+            v.flags.writeable = False
+        return v
 
     # ---- one step ------------------------------------------------------------------------
     def _midpoint(self, q: np.ndarray, qd: np.ndarray, t: float):
@@ -175,51 +264,76 @@ class Controller:
         n = self.nq
         lb, ub = self.bounds.box(q, qd, self.tau)
         qm, qdm, tm = self._midpoint(q, qd, t)
-        a_rows, a_rhs, c_rows, c_rhs = self._hard(mode, qm, qdm, tm)
+        plan = self._plan(mode, target)
+        rows, rhs = self._rows(mode, qm, qdm, tm)
+        a_rows, a_rhs = rows[plan.eq], rhs[plan.eq]
+        c_rows, c_rhs = rows[plan.ineq], rhs[plan.ineq]
         min_d, coll = np.inf, 0
-        coll_rows, coll_rhs = np.zeros((0, n)), np.zeros(0)
+        coll_rows, coll_rhs = self._no_rows, _EMPTY
         if self.collisions is not None:
             d, jd, dd, drift = self.collisions.rows(q, qd, t, mode, braking=self.braking_act)
             pairs = self.collisions.last_pairs
             if len(d):
-                keep = self.barrier.active(d, jd, dd)
-                if not keep.all():
+                keep, a_k = self.barrier.select(d, jd, dd)
+                if keep is not None:
                     d, jd, dd, drift, pairs = d[keep], jd[keep], dd[keep], drift[keep], \
                         pairs[keep]
             coll = len(d)
             if coll:
-                min_d = float(np.min(d))
+                min_d = float(d.min())
                 drift = drift + self.observer.correction(pairs, dd, t)
                 coll_rows = -jd
-                need = self.barrier.required(d, jd, dd)           # d̈ ≥ need
-                cap = np.maximum(jd * lb, jd * ub).sum(axis=1) + drift
-                need = np.minimum(need, cap - CAPACITY_RESERVE * np.abs(cap))
-                coll_rhs = drift - need
-                c_rows = np.vstack([c_rows, coll_rows])
-                c_rhs = np.concatenate([c_rhs, coll_rhs])
-        m_rows, m_rhs, d_rows, d_rhs = self._target(mode, target, qm, qdm, tm)
-        k = d_rows.shape[0]
+                coll_rhs = self.barrier.rhs(d, jd, dd, drift, a_k, lb, ub)
+        # soft target: least-squares rows M q̈ ≈ m and slackened rows D q̈ − ε ≤ e
+        k = plan.k
+        m_count = 0
+        if plan.target is not None:
+            t_rows, t_rhs = self._rows(plan.target, qm, qdm, tm)
+            m_rows, m_rhs = t_rows[plan.t_eq], t_rhs[plan.t_eq]
+            d_rows, d_rhs = t_rows[plan.t_ineq], t_rhs[plan.t_ineq]
+            m_count = len(plan.t_eq)
         # cost: w_a‖q̈‖² + w_0‖q̈ + q̇/τ‖² + w_s‖M q̈ − m‖² + w_s‖ε‖²  (½xᵀHx + gᵀx form)
-        h = np.zeros((n + k, n + k))
-        h[:n, :n] = 2 * self.w_slack * (m_rows.T @ m_rows)
-        h[np.arange(n), np.arange(n)] += 2 * (self.w_acc + self.w_zero)
-        h[np.arange(n, n + k), np.arange(n, n + k)] = 2 * self.w_slack
-        grad = np.zeros(n + k)
-        grad[:n] = 2 * self.w_zero * qd / self.tau - 2 * self.w_slack * (m_rows.T @ m_rhs)
-        pad = lambda rows: np.hstack([rows, np.zeros((rows.shape[0], k))])  # noqa: E731
-        c_all = np.vstack([pad(c_rows), np.hstack([d_rows, -np.eye(k)])])
-        u_all = np.concatenate([c_rhs, d_rhs])
-        qp = QP(h, grad, A=pad(a_rows), b=a_rhs, C=c_all, u=u_all,
-                lb=np.concatenate([lb, np.zeros(k)]), ub=np.concatenate([ub, np.full(k, np.inf)]))
+        grad = 2 * self.w_zero * qd / self.tau
+        if plan.config:
+            # M = the robot rows of the identity: Mᵀm is m on the robot coordinates, 0 else
+            m_all = -self.kp * (qm - target.q) - self.kd * qdm  # type: ignore[union-attr]
+            grad = grad - 2 * self.w_slack * (m_all * self._robot_float)
+            m_count = self._n_robot
+        elif m_count:
+            grad = grad - 2 * self.w_slack * (m_rows.T @ m_rhs)
+        h = plan.hessian
+        if h is None:
+            h = self._hessian(m_rows, k)
+        mh = len(plan.ineq)
+        if k:
+            width = n + k
+            c_all = np.zeros((mh + coll + k, width))
+            c_all[:mh, :n] = c_rows
+            c_all[mh:mh + coll, :n] = coll_rows
+            c_all[mh + coll:, :n] = d_rows
+            c_all[mh + coll:, n:] = plan.neg_eye
+            u_all = np.concatenate((c_rhs, coll_rhs, d_rhs))
+            a_all = np.zeros((len(plan.eq), width))
+            a_all[:, :n] = a_rows
+            grad = np.concatenate((grad, np.zeros(k)))
+            lbx, ubx = np.concatenate((lb, np.zeros(k))), np.concatenate((ub, np.full(k, np.inf)))
+        else:
+            c_all = np.concatenate((c_rows, coll_rows)) if coll else c_rows
+            u_all = np.concatenate((c_rhs, coll_rhs)) if coll else c_rhs
+            a_all, lbx, ubx = a_rows, lb, ub
+        qp = QP.trusted(h, grad, a_all, a_rhs, c_all, self._no_lower(len(u_all)), u_all,
+                        lbx, ubx)
         sol = self.solver.solve(qp)
-        rows = (a_rows.shape[0] + c_rows.shape[0], m_rows.shape[0] + k)
+        ok = sol.ok
+        rows_count = (len(plan.eq) + mh + coll, m_count + k)
         if coll:
-            x = sol.x[:n] if sol.ok else np.zeros(n)
-            self.observer.predicted(pairs, -coll_rows @ x + drift)
-        if sol.ok:
-            return StepResult(sol.x[:n].copy(), "solved", sol.backend, rows[0], rows[1],
-                              coll, min_d)
-        return self._brake(q, qd, lb, ub, a_rows, a_rhs, coll_rows, coll_rhs, rows, coll, min_d)
+            x = sol.x[:n] if ok else np.zeros(n)
+            self.observer.predicted(pairs, jd @ x + drift)
+        if ok:
+            return StepResult(sol.x[:n].copy(), "solved", sol.backend, rows_count[0],
+                              rows_count[1], coll, min_d)
+        return self._brake(q, qd, lb, ub, a_rows, a_rhs, coll_rows, coll_rhs, rows_count, coll,
+                           min_d)
 
     def _brake(self, q, qd, lb, ub, a_rows, a_rhs, coll_rows, coll_rhs, rows, coll, min_d
                ) -> StepResult:

@@ -44,18 +44,20 @@ class DriftObserver:
             self._dd.clear()
             self._pred.clear()
             self._err.clear()
-        out = np.zeros(len(pairs))
+        keys, speeds = pairs.tolist(), dd.tolist()
+        out = [0.0] * len(keys)
         err: dict[int, float] = {}
-        for i, (k, v) in enumerate(zip(pairs.tolist(), dd.tolist(), strict=True)):
-            if dt is not None and k in self._dd and k in self._pred:
-                e = min(0.0, (v - self._dd[k]) / dt - self._pred[k])
-                e = max(e, -MAX_CORRECTION)
-                err[k] = SMOOTHING * self._err.get(k, 0.0) + (1 - SMOOTHING) * e
-                out[i] = err[k]
+        if dt is not None:
+            last, pred, filt = self._dd, self._pred, self._err
+            for i, k in enumerate(keys):
+                if k in last and k in pred:
+                    e = min(0.0, (speeds[i] - last[k]) / dt - pred[k])
+                    e = max(e, -MAX_CORRECTION)
+                    err[k] = out[i] = SMOOTHING * filt.get(k, 0.0) + (1 - SMOOTHING) * e
         self._err = err
-        self._dd = dict(zip(pairs.tolist(), dd.tolist(), strict=True))
+        self._dd = dict(zip(keys, speeds, strict=True))
         self._t = t
-        return out
+        return np.array(out)
 
     def predicted(self, pairs: np.ndarray, ddd: np.ndarray) -> None:
         """Record the d̈ the step's solution predicts (model drift, without the correction)."""

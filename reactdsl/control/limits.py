@@ -20,12 +20,12 @@ in these rows.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..world.coordinates import Coordinate
-from .barrier import braking_barrier
+from . import native
 
 LIMIT_BRAKING_FRACTION = 0.7
 """β_q: share of a joint's acceleration bound its position-limit barrier is designed for."""
@@ -38,6 +38,10 @@ class AccelerationBounds:
     accel: np.ndarray
     velocity: np.ndarray
     bounded: np.ndarray
+    _cache: dict[tuple[str, float], tuple | None] = field(
+        default_factory=dict, init=False, repr=False, compare=False)
+    """Per τ: ``("numpy", τ)`` the constants of ``box_numpy``, ``("kernel", τ)`` the
+    ``rd_box`` call with its buffers (None: no kernels), ``("table", τ)`` its constants."""
 
     @classmethod
     def from_coordinates(cls, coords: list[Coordinate]) -> AccelerationBounds:
@@ -49,19 +53,96 @@ class AccelerationBounds:
             bounded=np.array([c.bounded for c in coords]),
         )
 
-    def box(self, q: np.ndarray, qd: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
-        """(lb, ub) on q̈ for the state (q, q̇)."""
-        with np.errstate(invalid="ignore"):
-            ub = np.minimum(self.accel, (self.velocity - qd) / tau)
-            lb = np.maximum(-self.accel, (-self.velocity - qd) / tau)
+    def _constants(self, tau: float) -> tuple:
+        """The τ-dependent constants of ``box`` for 2n stacked entries (upper side first,
+        then lower), from the same expressions as ``braking_barrier`` (the same numbers)."""
+        c = self._cache.get(("numpy", tau))
+        if c is None:
+            n = len(self.accel)
             a = LIMIT_BRAKING_FRACTION * self.accel
-            pos_ub = np.where(self.bounded, -braking_barrier(self.upper - q, -qd, a, tau), np.inf)
-            pos_lb = np.where(self.bounded, braking_barrier(q - self.lower, qd, a, tau), -np.inf)
-        ub = np.minimum(ub, pos_ub)
-        lb = np.maximum(lb, pos_lb)
+            a2 = np.concatenate((a, a))
+            delta = 0.5 * a2 * tau**2
+            sign = np.concatenate((-np.ones(n), np.ones(n)))
+            # with a > 0 no operation of ``_barrier`` makes a NaN from numbers (unbounded
+            # sides are ±inf throughout): the floating-point guard only for a zero bound
+            safe = bool(np.all(a > 0))
+            c = (sign, np.concatenate((self.upper, -self.lower)),
+                 np.concatenate((self.bounded, self.bounded)), 2.0 * a2, delta,
+                 np.sqrt(2.0 * a2 * delta), a2, np.concatenate((self.velocity, self.velocity)),
+                 -np.concatenate((self.accel, self.accel)), safe)
+            self._cache[("numpy", tau)] = c
+        return c
+
+    def box(self, q: np.ndarray, qd: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lb, ub) on q̈ for the state (q, q̇) (the C kernel ``rd_box`` where available, else
+        ``box_numpy``: the same numbers)."""
+        kernel = self._kernel(tau)
+        if kernel is None:
+            return self.box_numpy(q, qd, tau)
+        fn, args, qbuf, qdbuf, lb, ub = kernel
+        qbuf[:] = q
+        qdbuf[:] = qd
+        fn(*args)
+        return lb.copy(), ub.copy()
+
+    def _kernel(self, tau: float) -> tuple | None:
+        """``rd_box`` with its argument buffers for τ (None: no kernels)."""
+        key = ("kernel", tau)
+        if key not in self._cache:
+            lib = native.library()
+            kernel = None
+            if lib is not None:
+                n = len(self.accel)
+                _sign, offset, bounded, two_a, delta, root0, a2, _v, _a, _safe = \
+                    self._constants(tau)
+                table = np.ascontiguousarray(np.stack(
+                    (self.upper, offset[n:], bounded[:n].astype(float), two_a[:n], delta[:n],
+                     root0[:n], a2[:n], self.velocity, self.accel), axis=1))
+                qbuf, qdbuf, lb, ub = (np.zeros(n) for _ in range(4))
+                args = (n, *(native.address(x) for x in (qbuf, qdbuf, table)), float(tau),
+                        native.address(lb), native.address(ub))
+                kernel = (lib.rd_box, args, qbuf, qdbuf, lb, ub)
+                self._cache[("table", tau)] = (table,)  # kept alive: the kernel reads it
+            self._cache[key] = kernel
+        return self._cache[key]
+
+    def box_numpy(self, q: np.ndarray, qd: np.ndarray, tau: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """(lb, ub) on q̈ for the state (q, q̇), in numpy.
+
+        Computed as 2n lower bounds L = [−ub; lb] (the upper side negated, which is exact):
+        with e = [u − q; q − l], ė = [−q̇; q̇] and r = ``braking_barrier(e, ė, β_q a, τ)``,
+        L = max(−a, −(v + ė)/τ, r) where the joint is bounded (else the position term is
+        −inf); the velocity term is −(v − q̇)/τ above and (−v − q̇)/τ below."""
+        sign, offset, bounded, two_a, delta, root0, a2, vel2, neg_acc2, safe = \
+            self._constants(tau)
+        n = len(q)
+        e = sign * np.concatenate((q, q)) + offset
+        ed = sign * np.concatenate((qd, qd))
+        if safe:
+            r = self._barrier(e, ed, two_a, delta, root0, a2, tau)
+        else:
+            with np.errstate(invalid="ignore"):
+                r = self._barrier(e, ed, two_a, delta, root0, a2, tau)
+        low = np.maximum(np.maximum(neg_acc2, (ed + vel2) / -tau), np.where(bounded, r, -np.inf))
+        ub, lb = -low[:n], low[n:]
         crossed = lb > ub
         if crossed.any():
+            # far outside a limit while moving fast: brake at the value nearest the
+            # crossing, within the acceleration bound
             mid = np.clip(0.5 * (lb + ub), -self.accel, self.accel)
             lb = np.where(crossed, mid, lb)
             ub = np.where(crossed, mid, ub)
-        return np.maximum(lb, -self.accel), np.minimum(ub, self.accel)
+        # every bound is within ±a already (the acceleration term of L): no final clip
+        return lb, ub
+
+    @staticmethod
+    def _barrier(e: np.ndarray, ed: np.ndarray, two_a: np.ndarray, delta: np.ndarray,
+                 root0: np.ndarray, a: np.ndarray, tau: float) -> np.ndarray:
+        """``barrier.braking_barrier(e, ė, a, τ)`` with its constant parts precomputed:
+        ``two_a`` = 2a, ``delta`` = aτ²/2, ``root0`` = √(2aδ)."""
+        root = np.sqrt(two_a * (np.maximum(e, 0.0) + delta))
+        pos = e >= 0.0
+        phi = np.where(pos, root - root0, e / tau)
+        dphi = np.where(pos, a / root, 1.0 / tau)
+        return (ed + phi) / -tau - dphi * ed

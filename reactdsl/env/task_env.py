@@ -12,10 +12,11 @@
   the tracked mode, m or rad), ``switches`` (mode switches in the decision), ``is_success``.
 
 ``add_obstacle`` makes an obstacle appear for the rest of the episode (its collision rows enter
-every controller at once). Resets draw a valid random state in the start mode (``starts="start"``) or in a random mode
-(``starts="any"``, for offline data); ``reset(options={"state": State})`` starts from a given
-state instead, and ``options={"world": World}`` avoids that world's obstacles (a rollout copy
-mirroring an env with run-time obstacles). Registered as ``reactdsl/Task-v0``:
+every controller at once). Resets draw a valid random state in the start mode
+(``starts="start"``) or in a random mode (``starts="any"``, for offline data);
+``reset(options={"state": State})`` starts from a given state instead, and
+``options={"world": World}`` avoids that world's obstacles (a rollout copy mirroring an env
+with run-time obstacles). Registered as ``reactdsl/Task-v0``:
 ``gymnasium.make("reactdsl/Task-v0", task="tasks/lever.yaml")``.
 """
 
@@ -30,9 +31,9 @@ from gymnasium import spaces
 
 from ..compiler import CompiledTask, compile_task
 from ..control.controller import Controller
+from ..sim.obstacles import add_to_controller
 from ..sim.safety import violation
 from ..sim.simulator import Simulator
-from ..sim.obstacles import add_to_controller
 from ..sim.state import State
 from .actions import ActionSet
 from .goal import GoalSet

@@ -74,6 +74,7 @@ class DaqpSolver:
         self._model: daqp.Model | None = None
         self._dims: tuple[int, int, int] | None = None
         self._H: np.ndarray | None = None
+        self._H_ref: np.ndarray | None = None
         self._sense: np.ndarray | None = None
         # Stacked data, reused between solves of the same size (DAQP copies what it is given).
         self._Ad: np.ndarray | None = None
@@ -85,6 +86,7 @@ class DaqpSolver:
         self._model = None
         self._dims = None
         self._H = None
+        self._H_ref = None
 
     def _stack(self, qp: QP) -> None:
         n, me, mi = qp.dims
@@ -106,24 +108,32 @@ class DaqpSolver:
         bl[n:n + mi] = qp.l
         bl[n + mi:] = qp.b
 
+    def _keep_H(self, H: np.ndarray) -> np.ndarray:
+        """Remember ``H`` (a copy: DAQP needs a writable buffer, and the caller may change
+        its array); a read-only ``H`` is also remembered by identity, so that passing the
+        same read-only array again needs no comparison."""
+        self._H = H.copy()
+        self._H_ref = None if H.flags.writeable else H
+        return self._H
+
+    def _same_H(self, H: np.ndarray) -> bool:
+        return H is self._H_ref or (self._H is not None and np.array_equal(self._H, H))
+
     def _setup(self, qp: QP) -> int:
         self._stack(qp)
         m = daqp.Model()
         m.settings = self._settings
-        exitflag, _ = m.setup(qp.H, qp.g, self._Ad, self._bu, self._bl, self._sense)
+        exitflag, _ = m.setup(self._keep_H(qp.H), qp.g, self._Ad, self._bu, self._bl,
+                              self._sense)
         self._model = m
         self._dims = qp.dims
-        self._H = qp.H.copy()
         return int(exitflag)
 
     def _update(self, qp: QP) -> int:
         m = self._model
         assert m is not None
         self._stack(qp)
-        H = None
-        if self._H is None or not np.array_equal(self._H, qp.H):
-            H = qp.H
-            self._H = qp.H.copy()
+        H = None if self._same_H(qp.H) else self._keep_H(qp.H)
         sense = None if self.hot_start else self._sense
         return int(m.update(H=H, f=qp.g, A=self._Ad, bupper=self._bu, blower=self._bl,
                             sense=sense))
@@ -155,9 +165,9 @@ class DaqpSolver:
         exitflag = int(exitflag)
         iters = int(info["iterations"])
         t = float(info["solve_time"])
-        x = np.asarray(x, dtype=np.float64)
-        if exitflag == EXIT_OPTIMAL and np.all(np.isfinite(x)):
-            return Solution(x=x.copy(), status="solved", iterations=iters, solve_time_s=t,
+        x = np.asarray(x, dtype=np.float64)   # a fresh array from DAQP: no copy needed
+        if exitflag == EXIT_OPTIMAL and np.isfinite(x).all():
+            return Solution(x=x, status="solved", iterations=iters, solve_time_s=t,
                             backend=self.name, code=exitflag)
         # Anything else: forget the working set so the next step starts clean.
         self.reset()

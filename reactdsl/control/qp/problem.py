@@ -91,6 +91,18 @@ class QP:
         self.lb = _vector(self.lb, n, -np.inf, "lb")
         self.ub = _vector(self.ub, n, np.inf, "ub")
 
+    @classmethod
+    def trusted(cls, H: FloatArray, g: FloatArray, A: FloatArray, b: FloatArray,
+                C: FloatArray, l: FloatArray, u: FloatArray,  # noqa: E741
+                lb: FloatArray, ub: FloatArray) -> QP:
+        """A QP from arrays that already have the right dtype (float64) and shapes, without
+        the conversions and checks of the constructor (~15 µs per controller step). For
+        callers that build every array themselves (the controller); the arrays are used as
+        they are, not copied."""
+        qp = cls.__new__(cls)
+        qp.H, qp.g, qp.A, qp.b, qp.C, qp.l, qp.u, qp.lb, qp.ub = H, g, A, b, C, l, u, lb, ub
+        return qp
+
     @property
     def n(self) -> int:
         """Number of variables."""
@@ -153,7 +165,7 @@ class Solution:
     @property
     def ok(self) -> bool:
         """``status == "solved"`` and ``x`` finite."""
-        return self.status == "solved" and bool(np.all(np.isfinite(self.x)))
+        return self.status == "solved" and bool(np.isfinite(self.x).all())
 
 
 def failed_solution(n: int, status: Status, backend: str, code: int, iterations: int = 0,

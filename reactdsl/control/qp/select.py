@@ -56,7 +56,7 @@ class FallbackSolver:
         """The primary's solution if it is solved and finite, else the fallback's (marked)."""
         self.n_solves += 1
         first = self.primary.solve(qp)
-        if first.status == "solved" and np.all(np.isfinite(first.x)):
+        if first.status == "solved" and np.isfinite(first.x).all():
             return first
         self.n_fallbacks += 1
         second = self.fallback.solve(qp)

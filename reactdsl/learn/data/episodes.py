@@ -23,7 +23,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from ...env import TaskEnv
 from .config import GenerationConfig
@@ -118,28 +117,6 @@ def action_schedule(rng: np.random.Generator, n_actions: int, repeat: tuple[int,
     return out
 
 
-def forget_warm_starts(env: TaskEnv) -> None:
-    """Drop what the controller carries from one solve to the next, so that an episode's data
-    do not depend on the episodes its worker ran before (bitwise reproducibility).
-
-    ``TaskEnv.reset`` resets the controller's last step and drift observer but keeps
-
-    - the QP solvers' workspaces: DAQP hot-starts from its previous working set;
-    - the collision rows' ``pinocchio.GeometryData``: coal's distance queries start from the
-      previous query's GJK guess, which moved the first steps of an episode by ~1e-31 (and,
-      the dynamics being chaotic, later ones by more).
-
-    The start sampler's own collision checker also keeps its GJK guesses; it only decides
-    whether a distance clears the margin, so its state matters only at an exact tie.
-    """
-    controller = env.controller
-    controller.solver.reset()
-    controller.brake_solver.reset()
-    rows = controller.collisions
-    if rows is not None:
-        rows.geometry_data = pin.GeometryData(rows.geometry)
-
-
 def run_episode(env: TaskEnv, index: int, config: GenerationConfig) -> EpisodeArrays:
     """Episode ``index`` of the data set ``config`` in ``env`` (``starts="any"``)."""
     if env.starts != "any":
@@ -152,7 +129,6 @@ def run_episode(env: TaskEnv, index: int, config: GenerationConfig) -> EpisodeAr
     else:
         raise RuntimeError(f"episode {index}: {MAX_START_TRIES} random starts were all in the "
                            "goal set")
-    forget_warm_starts(env)
     schedule = action_schedule(action_rng, int(env.action_space.n), config.repeat,
                                config.max_steps)
     obs_list, next_list, rewards, dones = [], [], [], []

@@ -68,12 +68,6 @@ class FakeEnv:
         self.goal_after, self.horizon = goal_after, horizon
         self.action_space = SimpleNamespace(n=3)
         self.resets: list[int] = []
-        self.solver_resets = 0
-        solver = SimpleNamespace(reset=self._solver_reset)
-        self.controller = SimpleNamespace(solver=solver, brake_solver=solver, collisions=None)
-
-    def _solver_reset(self) -> None:
-        self.solver_resets += 1
 
     def reset(self, *, seed: int):
         self.resets.append(seed)
@@ -110,9 +104,8 @@ def test_episode_ends_and_dones(env, max_steps, length, done):
     assert np.array_equal(ep.next_observations[:-1], ep.observations[1:])
     _, action_rng = episode_streams(5, 2)
     assert np.array_equal(ep.actions, action_schedule(action_rng, 3, (0, 3), max_steps)[:length])
-    # the start was redrawn until it was outside the goal set, the solvers reset once each
+    # the start was redrawn until it was outside the goal set
     assert env.resets[-1] % 2 == 1 and all(s % 2 == 0 for s in env.resets[:-1])
-    assert env.solver_resets == 2
 
 
 def test_episode_needs_any_mode_starts():
