@@ -41,6 +41,9 @@ def _user_errors(file: Path):
     except ValueError as exc:  # data/checkpoint mismatches from the learning pipeline
         err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
         raise typer.Exit(EXIT_INVALID) from None
+    except (ConnectionError, RuntimeError) as exc:  # no Ray cluster there, a worker died
+        err.print(f"{file}: failed: {exc}", markup=False, soft_wrap=True)
+        raise typer.Exit(1) from None
 
 
 Task = Annotated[Path, typer.Argument(help="Task file (YAML).")]
