@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from .common.progress import progress_bar
 from .episode import EpisodeResult
 
 
@@ -125,37 +126,21 @@ def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: i
 
 
 class _progress:
-    """A rich progress bar with the running success rate (or nothing)."""
+    """The progress bar with the running success rate (drawing nothing when disabled)."""
 
     def __init__(self, enabled: bool, total: int, what: str):
-        self.enabled, self.total, self.what = enabled, total, what
+        self.bar, self.task = progress_bar(what, total, unit="trials", enabled=enabled)
         self.ok = self.n = 0
 
     def __enter__(self):
-        if not self.enabled:
-            return lambda _r: None
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-
-        self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                            TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
-                            TimeRemainingColumn(), transient=False)
-        self.bar.__enter__()
-        self.task = self.bar.add_task(self.what, total=self.total, rate="")
+        self.bar.start()
 
         def advance(r: EpisodeResult) -> None:
             self.n += 1
             self.ok += r.success
-            self.bar.update(self.task, advance=1, rate=f"success {self.ok}/{self.n}")
+            self.bar.update(self.task, advance=1, note=f"success {self.ok}/{self.n}")
         return advance
 
     def __exit__(self, *exc):
-        if self.enabled:
-            self.bar.__exit__(*exc)
+        self.bar.stop()
         return False

@@ -38,6 +38,7 @@ from ..compiler import CompiledTask, compile_task
 from ..env.actions import ActionSet
 from ..env.observation import ObservationMap
 from ..files import atomic_write_text
+from .common.progress import progress_bar
 from .common.task_hash import task_hash
 from .data import GenerationConfig, generate, load_dataset
 from .dqn.offline import OfflineConfig, train_offline
@@ -138,33 +139,19 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
 
 
 class _epoch_bar:
+    """The epochs' progress bar with the loss; yields the training callback."""
+
     def __init__(self, enabled: bool, total: int):
-        self.enabled, self.total = enabled, total
+        self.bar, self.task = progress_bar("epochs", total, enabled=enabled)
 
     def __enter__(self):
-        if not self.enabled:
-            return None
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-
-        self.bar = Progress(TextColumn("epochs"), BarColumn(), MofNCompleteColumn(),
-                            TextColumn("{task.fields[loss]}"), TimeElapsedColumn(),
-                            TimeRemainingColumn())
-        self.bar.__enter__()
-        self.task = self.bar.add_task("epochs", total=self.total, loss="")
+        self.bar.start()
 
         def callback(stats) -> bool:
-            self.bar.update(self.task, completed=stats.epoch, loss=f"loss {stats.loss:.4f}")
+            self.bar.update(self.task, completed=stats.epoch, note=f"loss {stats.loss:.4f}")
             return True
         return callback
 
     def __exit__(self, *exc):
-        if self.enabled:
-            self.bar.__exit__(*exc)
+        self.bar.stop()
         return False

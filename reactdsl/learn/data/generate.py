@@ -19,19 +19,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
-
 from ... import __version__
 from ...compiler import CompiledTask, compile_task
 from ...env import ActionSet
+from ..common.progress import progress_bar
 from .config import GenerationConfig
 from .executors import EpisodeDone, Event, ShardDone, WorkerSpec, run_local, run_ray
 from .shards import (
@@ -146,17 +137,13 @@ class _Bar:
     def __init__(self, total: int, done: int, enabled: bool):
         self.t0 = time.perf_counter()
         self.transitions = 0
-        self.progress = Progress(
-            TextColumn("[bold]data"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("episodes"), TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
-            TimeRemainingColumn(), console=Console(stderr=True), disable=not enabled)
-        self.task = self.progress.add_task("data", total=total, completed=done,
-                                           rate="– transitions/s")
+        self.progress, self.task = progress_bar("data", total, completed=done, unit="episodes",
+                                                note="– transitions/s", enabled=enabled)
 
     def advance(self, episodes: int, transitions: int) -> None:
         self.transitions += transitions
         rate = self.transitions / max(time.perf_counter() - self.t0, 1e-9)
-        self.progress.update(self.task, advance=episodes, rate=f"{rate:,.1f} transitions/s")
+        self.progress.update(self.task, advance=episodes, note=f"{rate:,.1f} transitions/s")
 
     def __enter__(self) -> _Bar:
         self.progress.start()
