@@ -6,7 +6,8 @@ For a rotation error matrix E (identity when satisfied) of angle θ about the un
 solution, with the identity as its Jacobian there (in the body rates), and its norm θ falls
 at the commanded rate from any angle. The plain vee error sin θ · a does not: it also
 vanishes at θ = π, and for θ > 90° its damped dynamics drive θ *towards* π — measured on
-the lever task, 29 of 30 random starts came to rest with the tool flipped. θ / sin θ is a
+the lever task, the scripted grasp failed from 29 of 30 random starts, most of those
+inspected at rest with the tool flipped (−cos θ ≈ 0.9–0.99). θ / sin θ is a
 smooth function of c = cos θ on (−1, 1]; near c = 1 it is evaluated by its Taylor series
 1 + (1 − c)/3 + 2(1 − c)²/15, near c = −1 it is capped (the exact flip is one point).
 
