@@ -131,9 +131,8 @@ def run(
         env = TaskEnv(compiled, actions=pol.actions)
         state = load_start(start, compiled) if start is not None else \
             env.sampler.sample(np.random.default_rng([seed, 0]))
-        r = compiled.task.learning.rollout
-        decider = Decider(pol, env, RolloutConfig(rollout and r.enabled, r.actions, r.steps,
-                                                  compiled.task.learning.gamma))
+        decider = Decider(pol, env, RolloutConfig.from_spec(compiled.task.learning,
+                                                            enabled=rollout))
         with err.status("running the episode", spinner="dots"):
             res = run_episode(env, decider, start=state, record=True)
     stem = f"run-{start.stem}" if start is not None else f"run-seed{seed}"
@@ -173,12 +172,11 @@ def evaluate(
     """Success rate and execution time from random valid starts (60 s limit by default)."""
     from .compiler import compile_task
     from .learn.evaluate import evaluate as run_evaluate
+    from .learn.policy import RolloutConfig
 
     with _user_errors(file):
         compiled = compile_task(file)
-        r = compiled.task.learning.rollout
-        cfg = {"enabled": rollout and r.enabled, "actions": r.actions, "steps": r.steps,
-               "gamma": compiled.task.learning.gamma}
+        cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout)
         ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers)
     s = ev.summary()
     path = output or policy.parent / f"evaluation-seed{seed}{'' if rollout else '-greedy'}.json"

@@ -17,12 +17,15 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .common.progress import progress_bar
 from .episode import EpisodeResult
+
+if TYPE_CHECKING:
+    from .policy.rollout import RolloutConfig
 
 
 @dataclass
@@ -66,19 +69,19 @@ class Evaluation:
 _WORKER: dict[str, Any] = {}
 
 
-def _init(task: str, policy: str, build_dir: str | None, rollout: dict) -> None:
+def _init(task: str, policy: str, build_dir: str | None, rollout: RolloutConfig) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import torch
 
     from ..compiler import compile_task
     from ..env.task_env import TaskEnv
-    from .policy import Decider, Policy, RolloutConfig
+    from .policy import Decider, Policy
 
     torch.set_num_threads(1)
     compiled = compile_task(task, build_dir)
     pol = Policy.load(policy, compiled)
     env = TaskEnv(compiled, actions=pol.actions)
-    _WORKER.update(env=env, decider=Decider(pol, env, RolloutConfig(**rollout)))
+    _WORKER.update(env=env, decider=Decider(pol, env, rollout))
 
 
 def _trial(args: tuple[int, int]) -> EpisodeResult:
@@ -91,19 +94,16 @@ def _trial(args: tuple[int, int]) -> EpisodeResult:
 
 
 def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: int = 0,
-             rollout: dict | None = None, workers: int | None = None,
+             rollout: RolloutConfig | None = None, workers: int | None = None,
              build_dir: str | Path | None = None, progress: bool = True) -> Evaluation:
-    """Run ``trials`` episodes; ``rollout``: ``RolloutConfig`` fields (None: the policy's
-    task defaults)."""
+    """Run ``trials`` episodes; ``rollout`` None: the task's ``learning.rollout``."""
     from ..compiler import compile_task
-    from .policy import Policy
+    from .policy import Policy, RolloutConfig
 
     compiled = compile_task(task, build_dir)
     Policy.load(policy, compiled)  # fail here, clearly, before any worker starts
     if rollout is None:
-        r = compiled.task.learning.rollout
-        rollout = {"enabled": r.enabled, "actions": r.actions, "steps": r.steps,
-                   "gamma": compiled.task.learning.gamma}
+        rollout = RolloutConfig.from_spec(compiled.task.learning)
     n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
     args = (str(task), str(policy), None if build_dir is None else str(build_dir), rollout)
     results: list[EpisodeResult] = []
@@ -121,7 +121,7 @@ def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: i
                 for res in pool.map(_trial, jobs):
                     results.append(res)
                     advance(res)
-    return Evaluation(results, bool(rollout.get("enabled", True)), seed,
+    return Evaluation(results, rollout.enabled, seed,
                       time.perf_counter() - t0, n_workers, str(policy), str(task))
 
 

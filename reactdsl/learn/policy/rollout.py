@@ -19,12 +19,16 @@ turns). The simulation is the same deterministic controller and integrator the r
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ...env.task_env import TaskEnv
 from ...sim.state import State
 from .bundle import Policy
+
+if TYPE_CHECKING:
+    from ...spec.learning import LearningSpec
 
 
 @dataclass(frozen=True)
@@ -33,6 +37,12 @@ class RolloutConfig:
     actions: int = 4
     steps: int = 4
     gamma: float = 0.95
+
+    @classmethod
+    def from_spec(cls, learning: LearningSpec, *, enabled: bool = True) -> RolloutConfig:
+        """The task's ``learning.rollout`` and γ; ``enabled=False`` turns it off."""
+        r = learning.rollout
+        return cls(enabled and r.enabled, r.actions, r.steps, learning.gamma)
 
 
 @dataclass
@@ -65,8 +75,8 @@ class Decider:
             return Decision(int(order[0]), q, {})
         start = self.env.clone_state()
         scores = {int(a): self.score(start, int(a)) for a in order[: self.config.actions]}
-        best = max(scores, key=lambda a: (scores[a], -int(np.where(order == a)[0][0])))
-        return Decision(best, q, scores)
+        # max keeps the first of equal scores, and the dict is in Q order
+        return Decision(max(scores, key=scores.__getitem__), q, scores)
 
     def score(self, start: State, action: int) -> float:
         env = self._shadow()
