@@ -265,7 +265,7 @@ class CollisionRows:
     @property
     def geometry_data(self) -> pin.GeometryData:
         """pinocchio ``GeometryData`` of the distance queries; assigning a fresh one (to
-        forget coal's GJK guesses, ``learn/data/episodes.py``) re-points the views and
+        forget coal's GJK guesses, ``forget_warm_starts``) re-points the views and
         kernels that read its results in place."""
         return self._geometry_data
 
