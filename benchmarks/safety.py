@@ -3,8 +3,8 @@
 Per task: ``states`` valid random states spread over all modes, each followed by ``switches``
 random controller switches at 1 Hz (``reactdsl.sim.safety.random_switching``); reported: the
 smallest distance over the mode's checked pairs (on the links' convex hulls), how many
-episodes went below margin − 1e-3, the largest hard-row and joint-limit violations, braked
-and clipped steps. The default is the full protocol, 50 × 20 (minutes per task).
+episodes went below margin − 1e-3, the largest hard-row and joint-limit violations, braked,
+relaxed and clipped steps. The default is the full protocol, 50 × 20 (minutes per task).
 
     .venv/bin/python benchmarks/safety.py [task ...] [--states N] [--switches K]
 """
@@ -47,7 +47,8 @@ def run(name: str, n: int, switches: int) -> dict:
         "episodes_below_margin": int((md < margin - TOL).sum()),
         "max_hard_row_violation": float(mv.max()), "episodes_over_hard_tol": int((mv > TOL).sum()),
         "max_limit_violation": float(max(r.max_limit_violation for r in reports)),
-        "braked": sum(r.braked for r in reports), "clipped": sum(r.clipped for r in reports),
+        "braked": sum(r.braked for r in reports), "relaxed": sum(r.relaxed for r in reports),
+        "clipped": sum(r.clipped for r in reports),
         "steps": sum(r.steps for r in reports),
         "non_finite": sum(not r.finite for r in reports),
         "wall_s": round(time.perf_counter() - t0, 1),

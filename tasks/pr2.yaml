@@ -61,10 +61,14 @@ robots:
         l_gripper_l_finger_tip_joint: 0.25
         l_gripper_r_finger_tip_joint: 0.25
       # Velocity limits come from the URDF (the torso's is only 0.013 m/s, as on the real
-      # robot); its acceleration bound is lowered to match.
+      # robot); its acceleration bound is lowered to match. The head is slowed from the
+      # URDF's 6 and 5 rad/s: the camera's pointing cone has a velocity-product term
+      # (~|q̇|²) that at 1.4 rad/s of head pan alone exceeded what the joints can brake.
       limits: {acceleration: 4.0}
       overrides:
         torso_lift_joint: {acceleration: 0.1}
+        head_pan_joint: {velocity: 1.0}
+        head_tilt_joint: {velocity: 1.0}
     grippers:
       # *_gripper_tool_frame: between the finger tips, x = approach direction, the fingers
       # close along y.

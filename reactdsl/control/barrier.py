@@ -136,6 +136,27 @@ class BrakingBarrier:
         a = buf["a"][:n].copy()
         return (None, a) if n == kk else (buf["keep"][:n].astype(int), a)
 
+    def select_coupled(self, d: np.ndarray, dd: np.ndarray, capacity: np.ndarray
+                       ) -> tuple[np.ndarray | None, np.ndarray]:
+        """``select`` in a mode with equality rows: a_k = β c_k from the capacity c_k over
+        the constrained motion (``capacity.NullSpace.capacity``), not from the box."""
+        a = np.maximum(self.fraction * capacity, MIN_BRAKING)
+        v = np.maximum(-dd, 0.0)
+        keep = d - self.margin < self.zone + v * (v / (2.0 * a) + SPEED_HORIZON)
+        if keep.all():
+            return None, a
+        idx = np.flatnonzero(keep)
+        return idx, a[idx]
+
+    def rhs_coupled(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray, drift: np.ndarray,
+                    a: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+        """``rhs`` in a mode with equality rows: ĉ_k is also at most the constrained
+        capacity a_k / β (the box alone overstates what a coupled row can get)."""
+        need = self.required_design(d, dd, a)
+        cap = np.minimum(np.maximum(jd * lb, jd * ub).sum(axis=1), a / self.fraction) + drift
+        need = np.minimum(need, cap - CAPACITY_RESERVE * np.abs(cap))
+        return drift - need
+
     def rhs(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray, drift: np.ndarray,
             a: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
         """The right-hand side ``drift − need`` of the collision rows ``−J_d q̈ ≤ drift − need``

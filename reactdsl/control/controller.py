@@ -21,12 +21,17 @@ active inside ``activation_distance`` and, beyond it, while they could not stop 
 step's box can give the row alone, ĉ_k = Σ max(J_d lb, J_d ub) + drift, is lowered to
 0.95 ĉ_k (brake as hard as possible rather than fail).
 
+In a mode with equality rows (a grasp, a closed chain) the braking capacities of the
+collision rows, of σ's position-level inequality rows (also held by the braking barrier) and
+of the joint-limit barriers are taken over the constrained motion (``capacity.py``), not
+over the box alone: a held object moves only as fast as its holders can move it.
+
 The target rows of a switch σ → σ' are the rows of σ' whose constraints σ lacks. When the QP
-fails, the controller brakes: first a QP with only the equality rows of σ and the box (so a
-held object stays held) and the collision rows softened by slacks of weight 10⁴ (solver
-``auto``: DAQP, then PIQP — PIQP alone reported some feasible held-cube QPs infeasible), then,
-if that fails too, q̈ = clip(−q̇/τ) within the box. It never returns NaN and reports what
-happened.
+fails, the controller brakes (``fallback.py``): a QP with the equality rows of σ and the box
+hard (so a held object stays held) and the collision and inequality rows soft (solver
+``auto``: DAQP, then PIQP — PIQP alone reported some feasible held-cube QPs infeasible); if
+that fails, the equality rows become least squares within the box; only if no solver
+answers, q̈ = clip(−q̇/τ) within the box. It never returns NaN and reports what happened.
 
 Cost of a step (issue #4 item 7). Everything that depends only on (σ, kind of target) is
 kept in a ``_Plan``: the row selections and, without target equalities (or for k_q'),
@@ -45,17 +50,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiler import CompiledTask
-from .barrier import BrakingBarrier
+from .barrier import BRAKING_FRACTION, BrakingBarrier, braking_barrier
+from .capacity import NullSpace
 from .collision import CollisionRows
 from .drift_observer import DriftObserver
+from .fallback import Fallback
 from .limits import AccelerationBounds
 from .qp.problem import QP
 from .qp.select import make_solver
 from .rows import ModeRows
 from .targets import ConfigTarget, ModeTarget, Target
 
-BRAKE_SLACK_WEIGHT = 1e4
-"""Weight of collision-row slacks when braking: violation is allowed only when unavoidable."""
 _EMPTY = np.zeros(0)
 _EMPTY.flags.writeable = False
 
@@ -86,7 +91,8 @@ class StepResult:
 
     qdd: np.ndarray
     status: str
-    """'solved', 'braked' (equality-only QP) or 'clipped' (no QP could be solved)."""
+    """'solved', or what ``fallback.Fallback`` did: 'braked' (equality rows and box hard),
+    'relaxed' (the equality rows as least squares within the box), 'clipped'."""
     backend: str
     hard_rows: int
     target_rows: int
@@ -115,6 +121,9 @@ class Controller:
         self._robot_rows = np.eye(self.nq)[self.robot]
         self.solver = make_solver(solver or spec.solver)
         self.brake_solver = make_solver("auto")
+        self.fallback = Fallback(self.nq, self.w_acc, self.w_zero, self.tau, self.bounds.accel,
+                                 self.brake_solver)
+        self.null_space = NullSpace(self.bounds.accel)
         spec_c = compiled.task.collision
         self.margin = spec_c.margin
         tau_c = spec_c.time_constant_s or self.tau
@@ -137,6 +146,9 @@ class Controller:
         self._no_rows.flags.writeable = False
         self._robot_float = self.robot.astype(float)
         self._n_robot = int(self.robot.sum())
+        self._pos_ineq = [np.flatnonzero(~lay.equality) for lay in self.rows.position]
+        self._eq_rows = [np.flatnonzero(np.concatenate((p.equality, v.equality)))
+                         for p, v in zip(self.rows.position, self.rows.velocity, strict=True)]
 
     def reset(self) -> None:
         """Forget everything carried from one step to the next (the state jumped: a new
@@ -147,7 +159,7 @@ class Controller:
         self._last = None
         self.observer.reset()
         self.solver.reset()
-        self.brake_solver.reset()
+        self.fallback.reset()
         if self.collisions is not None:
             self.collisions.forget_warm_starts()
 
@@ -176,6 +188,26 @@ class Controller:
         b = -self.kp * f.ravel() - self.kd * fd.ravel() - fdd0.ravel()
         bv = -g.ravel() / self.tau - gd0.ravel()
         return np.concatenate((jac, big_g)), np.concatenate((b, bv))
+
+    def _hard_rows(self, mode: int, q: np.ndarray, qd: np.ndarray, t: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """``_rows`` of the current mode σ, with its position-level inequalities f ≤ 0 held
+        by the braking barrier (``barrier.braking_barrier`` on e = −f, design deceleration
+        β × the row's capacity over the constrained motion): ``J q̈ ≤ −r(−f, −ḟ) − f̈₀``,
+        the damped row ``−Kp f − Kd ḟ − f̈₀`` near and beyond the boundary, a bound on the
+        approach speed farther inside (a pointing cone approached fast overshot by 0.06 rad
+        with the damped row). Sets ``null_space`` from σ's equality rows."""
+        f, jac, fd, fdd0, g, big_g, gd0 = self.evaluate(mode, q, qd, t)
+        rows = np.concatenate((jac, big_g))
+        rhs = np.concatenate((-self.kp * f.ravel() - self.kd * fd.ravel() - fdd0.ravel(),
+                              -g.ravel() / self.tau - gd0.ravel()))
+        self.null_space.update(rows[self._eq_rows[mode]])
+        ineq = self._pos_ineq[mode]
+        if len(ineq):
+            a = np.maximum(BRAKING_FRACTION * self.null_space.capacity(rows[ineq]), 1e-3)
+            r = braking_barrier(-f.ravel()[ineq], -fd.ravel()[ineq], a, self.tau)
+            rhs[ineq] = -r - fdd0.ravel()[ineq]
+        return rows, rhs
 
     def _plan(self, mode: int, target: Target) -> _Plan:
         """The cached ``_Plan`` of mode σ with this kind of target."""
@@ -262,10 +294,14 @@ class Controller:
     def _step(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
               ) -> StepResult:
         n = self.nq
-        lb, ub = self.bounds.box(q, qd, self.tau)
         qm, qdm, tm = self._midpoint(q, qd, t)
         plan = self._plan(mode, target)
-        rows, rhs = self._rows(mode, qm, qdm, tm)
+        rows, rhs = self._hard_rows(mode, qm, qdm, tm)
+        ns = self.null_space
+        if ns.coupled:
+            lb, ub = self.bounds.box_coupled(q, qd, self.tau, ns.coordinate_capacity())
+        else:
+            lb, ub = self.bounds.box(q, qd, self.tau)
         a_rows, a_rhs = rows[plan.eq], rhs[plan.eq]
         c_rows, c_rhs = rows[plan.ineq], rhs[plan.ineq]
         min_d, coll = np.inf, 0
@@ -274,7 +310,10 @@ class Controller:
             d, jd, dd, drift = self.collisions.rows(q, qd, t, mode, braking=self.braking_act)
             pairs = self.collisions.last_pairs
             if len(d):
-                keep, a_k = self.barrier.select(d, jd, dd)
+                if ns.coupled:
+                    keep, a_k = self.barrier.select_coupled(d, dd, ns.capacity(jd))
+                else:
+                    keep, a_k = self.barrier.select(d, jd, dd)
                 if keep is not None:
                     d, jd, dd, drift, pairs = d[keep], jd[keep], dd[keep], drift[keep], \
                         pairs[keep]
@@ -283,7 +322,8 @@ class Controller:
                 min_d = float(d.min())
                 drift = drift + self.observer.correction(pairs, dd, t)
                 coll_rows = -jd
-                coll_rhs = self.barrier.rhs(d, jd, dd, drift, a_k, lb, ub)
+                rhs_fn = self.barrier.rhs_coupled if ns.coupled else self.barrier.rhs
+                coll_rhs = rhs_fn(d, jd, dd, drift, a_k, lb, ub)
         # soft target: least-squares rows M q̈ ≈ m and slackened rows D q̈ − ε ≤ e
         k = plan.k
         m_count = 0
@@ -326,30 +366,12 @@ class Controller:
         sol = self.solver.solve(qp)
         ok = sol.ok
         rows_count = (len(plan.eq) + mh + coll, m_count + k)
-        if coll:
-            x = sol.x[:n] if ok else np.zeros(n)
-            self.observer.predicted(pairs, jd @ x + drift)
         if ok:
-            return StepResult(sol.x[:n].copy(), "solved", sol.backend, rows_count[0],
-                              rows_count[1], coll, min_d)
-        return self._brake(q, qd, lb, ub, a_rows, a_rhs, coll_rows, coll_rhs, rows_count, coll,
-                           min_d)
-
-    def _brake(self, q, qd, lb, ub, a_rows, a_rhs, coll_rows, coll_rhs, rows, coll, min_d
-               ) -> StepResult:
-        """The main QP failed: keep the equality rows of σ, and the collision rows as soft
-        (slack weight ``BRAKE_SLACK_WEIGHT``), and slow down."""
-        n, k = self.nq, coll_rows.shape[0]
-        h = np.zeros((n + k, n + k))
-        h[np.arange(n), np.arange(n)] = 2 * (self.w_acc + self.w_zero)
-        h[np.arange(n, n + k), np.arange(n, n + k)] = 2 * BRAKE_SLACK_WEIGHT
-        grad = np.concatenate([2 * self.w_zero * qd / self.tau, np.zeros(k)])
-        qp = QP(h, grad, A=np.hstack([a_rows, np.zeros((a_rows.shape[0], k))]), b=a_rhs,
-                C=np.hstack([coll_rows, -np.eye(k)]), u=coll_rhs,
-                lb=np.concatenate([lb, np.zeros(k)]), ub=np.concatenate([ub, np.full(k, np.inf)]))
-        sol = self.brake_solver.solve(qp)
-        if sol.ok:
-            return StepResult(sol.x[:n].copy(), "braked", sol.backend, rows[0], rows[1], coll,
-                              min_d)
-        return StepResult(np.clip(-qd / self.tau, lb, ub), "clipped", "none", rows[0], rows[1],
-                          coll, min_d)
+            qdd, status, backend = sol.x[:n].copy(), "solved", sol.backend
+        else:
+            soft = np.concatenate((coll_rows, c_rows)) if len(c_rows) else coll_rows
+            soft_rhs = np.concatenate((coll_rhs, c_rhs)) if len(c_rows) else coll_rhs
+            qdd, status, backend = self.fallback.brake(qd, lb, ub, a_rows, a_rhs, soft, soft_rhs)
+        if coll:
+            self.observer.predicted(pairs, jd @ qdd + drift)
+        return StepResult(qdd, status, backend, rows_count[0], rows_count[1], coll, min_d)

@@ -114,7 +114,23 @@ class AccelerationBounds:
         with e = [u − q; q − l], ė = [−q̇; q̇] and r = ``braking_barrier(e, ė, β_q a, τ)``,
         L = max(−a, −(v + ė)/τ, r) where the joint is bounded (else the position term is
         −inf); the velocity term is −(v − q̇)/τ above and (−v − q̇)/τ below."""
-        sign, offset, bounded, two_a, delta, root0, a2, vel2, neg_acc2, safe = \
+        _sign, _offset, _bounded, two_a, delta, root0, a2, _v, _a, safe = self._constants(tau)
+        return self._box(q, qd, tau, two_a, delta, root0, a2, safe)
+
+    def box_coupled(self, q: np.ndarray, qd: np.ndarray, tau: float, capacity: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """``box_numpy`` with the position barriers designed for β_q × ``capacity`` instead
+        of β_q a: the deceleration a coordinate can get while the mode's equality rows
+        hold (``capacity.NullSpace.coordinate_capacity``, ≤ a; floor 1e-3). The velocity
+        and acceleration terms are unchanged."""
+        a = np.maximum(LIMIT_BRAKING_FRACTION * np.minimum(capacity, self.accel), 1e-3)
+        a2 = np.concatenate((a, a))
+        delta = 0.5 * a2 * tau**2
+        return self._box(q, qd, tau, 2.0 * a2, delta, np.sqrt(2.0 * a2 * delta), a2, True)
+
+    def _box(self, q, qd, tau, two_a, delta, root0, a2, safe) -> tuple[np.ndarray, np.ndarray]:
+        """The box of ``box_numpy`` for position barriers with the given constants."""
+        sign, offset, bounded, _two_a, _delta, _root0, _a2, vel2, neg_acc2, _safe = \
             self._constants(tau)
         n = len(q)
         e = sign * np.concatenate((q, q)) + offset

@@ -6,7 +6,11 @@ surface region at a random yaw) or at a random nearby pose when held. Gauss–Ne
 damped minimum-norm steps ``Δq = −Jᵀ(JJᵀ + λI)⁻¹ f`` projects it onto the mode's equality
 rows (and the inequality rows it violates, held at their boundary); it is accepted
 when the equalities hold (|f| ≤ 1e-6), the inequality rows hold, the limits hold and every
-checked body pair of the mode keeps ``distance ≥ margin``. Velocities are zero.
+checked body pair of the mode keeps ``distance ≥ margin``. Velocities are the least-norm q̇
+with the mode's equalities unchanging to first order, ``J q̇ + ∂f/∂t = 0`` and ``G q̇ + g₀ = 0``
+(``velocity``): zero, unless a surface moves — a box resting on a belt or a turntable moves
+with it (at zero velocity it slid 2 mm out of a 1 cm placement region while the no-slip row
+caught up, and the protocol counted that against the controller).
 
 ``sample`` reports the acceptance rate, so a task whose modes are hard to sample shows it.
 """
@@ -102,6 +106,19 @@ class StateSampler:
                 return None
         return None
 
+    def velocity(self, mode: int, q: np.ndarray) -> np.ndarray:
+        """The least-norm q̇ (rad/s, m/s) that keeps the equality rows of ``mode`` at rest:
+        ``[J; G]_eq q̇ = −[∂f/∂t; g₀]_eq`` (f, g at q̇ = 0; g is linear in q̇)."""
+        n = self.world.nq
+        f, jac, fd, _fdd0, g, big_g, _gd0 = self.c.mode_function(mode).call_views(
+            q, np.zeros(n), self._t)
+        eq = np.concatenate((self.rows.position[mode].equality, self.rows.velocity[mode].equality))
+        rows = np.concatenate((jac, big_g))[eq]
+        rhs = -np.concatenate((fd.ravel(), g.ravel()))[eq]
+        if not len(rows) or not np.any(rhs):
+            return np.zeros(n)
+        return np.linalg.lstsq(rows, rhs, rcond=None)[0]
+
     def valid(self, mode: int, q: np.ndarray, *, tol: float = 1e-6) -> bool:
         if np.any(q < self.lo - tol) or np.any(q > self.hi + tol):
             return False
@@ -124,5 +141,5 @@ class StateSampler:
             tries += 1
             q = self.project(mode, self._initial(mode, rng))
             if q is not None and self.valid(mode, q):
-                states.append(State(q, np.zeros(self.world.nq), self.t, mode))
+                states.append(State(q, self.velocity(mode, q), self.t, mode))
         return Sampled(states, tries)

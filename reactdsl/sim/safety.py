@@ -31,6 +31,7 @@ class SafetyReport:
     min_distance: float
     """Smallest distance over the mode's checked pairs (m); inf when none."""
     braked: int
+    relaxed: int
     clipped: int
     switches: int
     finite: bool
@@ -88,7 +89,8 @@ def random_switching(compiled: CompiledTask, controller: Controller, state: Stat
                 if len(d):
                     min_d = min(min_d, float(d.min()))
     e = sim.events
-    return SafetyReport(e.steps, worst, lim, min_d, e.braked, e.clipped, len(e.switches), finite)
+    return SafetyReport(e.steps, worst, lim, min_d, e.braked, e.relaxed, e.clipped, len(e.switches),
+                        finite)
 
 
 def spread_states(compiled: CompiledTask, checker: CollisionRows, n: int) -> list[State]:

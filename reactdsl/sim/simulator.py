@@ -34,6 +34,7 @@ class Events:
     steps: int = 0
     switches: list[tuple[float, int, int]] = field(default_factory=list)
     braked: int = 0
+    relaxed: int = 0
     clipped: int = 0
 
 
@@ -74,6 +75,7 @@ class Simulator:
         s.t += self.dt
         self.events.steps += 1
         self.events.braked += res.status == "braked"
+        self.events.relaxed += res.status == "relaxed"
         self.events.clipped += res.status == "clipped"
         if (isinstance(target, ModeTarget) and target.mode != s.mode
                 and target.mode in self._neighbours[s.mode] and self.mode_holds(target.mode)):

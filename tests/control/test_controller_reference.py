@@ -76,7 +76,7 @@ def test_steps_match_the_reference(name: str, kernels: bool, compiled_tasks,
                 strict=True)):
             res = ctl.step(int(mode), targets[int(code)], q, qd, t)
             got = (res.hard_rows, res.target_rows, res.collision_rows,
-                   ("solved", "braked", "clipped").index(res.status))
+                   ("solved", "braked", "clipped", "relaxed").index(res.status))
             assert got == tuple(int(c) for c in counts), f"{p}{k}: rows/status {got} != {counts}"
             err = float(np.max(np.abs(res.qdd - want)))
             scale = max(1.0, float(np.max(np.abs(want))))

@@ -64,3 +64,14 @@ def test_crossed_bounds_collapse_inside_the_acceleration_limit() -> None:
     lb, ub = _bounds().box(q, qd, tau=0.2)
     assert lb[0] <= ub[0]
     assert -4.0 <= lb[0] <= 4.0
+
+
+def test_coupled_box_designs_the_limit_barrier_for_the_coupled_capacity() -> None:
+    b = _bounds()
+    q, qd = np.array([0.7, 0.0]), np.array([0.8, 0.2])
+    np.testing.assert_allclose(b.box_coupled(q, qd, 0.2, b.accel), b.box_numpy(q, qd, 0.2))
+    # a coordinate that can only be braked at 1 rad/s² (through a grasp) must slow earlier
+    lb, ub = b.box_coupled(q, qd, 0.2, np.array([1.0, 3.0]))
+    want = -braking_barrier(np.array([0.3]), np.array([-0.8]), LIMIT_BRAKING_FRACTION * 1.0, 0.2)
+    np.testing.assert_allclose(ub[0], max(want[0], -4.0))
+    assert ub[0] < b.box_numpy(q, qd, 0.2)[1][0]

@@ -85,7 +85,7 @@ def record(name: str, folder: Path) -> dict[str, np.ndarray]:
             res = sim.step(target)
             qdds.append(res.qdd.copy())
             counts.append((res.hard_rows, res.target_rows, res.collision_rows,
-                           ("solved", "braked", "clipped").index(res.status)))
+                           ("solved", "braked", "clipped", "relaxed").index(res.status)))
             # the integration the test repeats (Simulator.step, bit for bit)
             q = q + qd * dt + (0.5 * dt**2) * res.qdd
             qd = qd + res.qdd * dt

@@ -1,0 +1,83 @@
+"""Braking capacity over the constrained motion of a mode (issue 4, safety protocol).
+
+In mode σ the accelerations satisfy the equality rows ``A q̈ = b`` (grasps, closed chains,
+resting objects), so a row with gradient j (a collision row's J_d, a joint's unit vector e_i,
+a hard inequality's G_k) cannot use the whole box ``|q̈| ≤ a``: a held cube's coordinates
+move only as far as the arms move them, a valve turns only as fast as the wrist can turn it.
+A barrier sized from the box alone brakes too late for such a row (measured: the delta's
+held box got a design deceleration of 7.95 m/s² where the grasp allows 5.07; on pr2 the
+valve's and the wrist's limit barriers, each feasible alone, were infeasible together).
+
+The capacity of a row is the linear program (units of j·q̈, m/s² or rad/s²)
+
+    c(j) = max j·x   s.t.   A x = 0,   −a ≤ x ≤ a
+
+(the homogeneous part: what b takes is left to the design fraction β of the barriers).
+``NullSpace.capacity`` returns a lower bound of it from feasible points, so barriers sized
+with it are conservative. It works in the scaled coordinates y = x / a, where the box is
+|y| ≤ 1 and the rows are j_s = j∘a, A_s = A diag(a) (unscaled, a slow joint in the
+projection — the PR2 torso at 0.1 m/s² — capped every candidate at a tenth of what the
+head could do): with P = I − V_r V_rᵀ the orthogonal projector onto null(A_s) (V_r: the
+right singular vectors of A_s with singular value above ``RANK_TOL`` σ_max), for each
+candidate w ∈ {sign(j_s), sign(P j_s), P j_s} the point y = P w / ‖P w‖_∞ lies on the box
+and in null(A_s), and c(j) ≥ j_s·y. Without equality rows P = I and the first candidate is
+the exact optimum Σᵢ |jᵢ| aᵢ.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+RANK_TOL = 1e-9
+"""Relative singular value below which a direction of A is treated as absent."""
+FIXED_TOL = 1e-6
+"""c(j) below this share of the box's Σ|jᵢ| aᵢ: the row is fixed by the equalities."""
+
+
+class NullSpace:
+    """The null space of one step's equality rows and the capacities of rows within it."""
+
+    def __init__(self, accel: np.ndarray):
+        self.accel = np.maximum(np.asarray(accel, dtype=float), 1e-12)
+        self.projector: np.ndarray | None = None
+        """P (n × n), or None when the mode has no equality rows (P = I)."""
+
+    def update(self, a_rows: np.ndarray) -> None:
+        """Set P from the equality rows A (m × n) of this step."""
+        if not len(a_rows):
+            self.projector = None
+            return
+        _, s, vt = np.linalg.svd(a_rows * self.accel, full_matrices=False)
+        vr = vt[s > RANK_TOL * max(float(s[0]), 1e-300)]
+        self.projector = np.eye(a_rows.shape[1]) - vr.T @ vr
+
+    @property
+    def coupled(self) -> bool:
+        return self.projector is not None
+
+    def capacity(self, rows: np.ndarray) -> np.ndarray:
+        """Lower bound of c(j) for each row j of ``rows`` (k × n). A row that the
+        equalities fix (j in the row space of A, c(j) = 0: a resting object's coordinate)
+        gets the box's Σ|jᵢ| aᵢ instead: its motion is the equality rows' to decide, and a
+        barrier designed for zero deceleration would forbid what they ask."""
+        free = np.abs(rows) @ self.accel
+        if self.projector is None:
+            return free
+        p = self.projector
+        js = rows * self.accel                        # the LP in y = x / a: |y| ≤ 1
+        pj = js @ p                                   # P symmetric: rows of (P jᵀ)ᵀ
+        best = np.zeros(len(rows))
+        for w in (np.sign(js), np.sign(pj), pj):
+            y = w @ p
+            reach = np.abs(y).max(axis=1)
+            ok = reach > 1e-12
+            value = np.einsum("ij,ij->i", js, y)
+            best = np.maximum(best, np.where(ok, value / np.where(ok, reach, 1.0), 0.0))
+        return np.where(best > FIXED_TOL * free, best, free)
+
+    def coordinate_capacity(self) -> np.ndarray:
+        """c(e_i) for every coordinate: how hard coordinate i alone can be braked (its own
+        bound aᵢ when nothing couples it)."""
+        if self.projector is None:
+            return self.accel.copy()
+        return self.capacity(np.eye(len(self.accel)))

@@ -1,0 +1,84 @@
+"""When the main QP fails: braking QPs that keep as much of the mode as can be kept.
+
+The tiers are tried in order; the first one solved gives q̈. Every tier minimises
+
+    w_a ‖q̈‖² + w_0 ‖q̈ + q̇/τ‖² + W ‖s‖²        (slow down; s ≥ 0 the slacks of soft rows)
+
+1. ``braked``: the equality rows A q̈ = b of σ hard (a held object stays held), the box
+   [lb, ub] hard, the collision rows and σ's hard inequality rows soft (``S q̈ − s ≤ u``,
+   weight W = ``BRAKE_SLACK_WEIGHT``).
+2. ``relaxed``: the box hard, the equality rows as least squares of weight
+   ``EQUALITY_WEIGHT`` < W. Barriers coupled through a grasp can be infeasible together
+   with the equalities although each is feasible alone (measured on pr2: the valve's limit
+   barrier and the right wrist's, with the valve held); then the grasp gives way by as
+   little as the limits allow. The other order was tried and is worse: with the equalities
+   hard and the limit barriers soft, a PR2 arm held its grasp by overshooting a joint limit
+   by 0.55 rad, and the soft collision rows let it penetrate by 12 cm.
+3. ``clipped``: q̈ = clip(−q̇/τ, lb, ub), only if no solver answered at all.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .qp.interface import QPSolver
+from .qp.problem import QP
+
+BRAKE_SLACK_WEIGHT = 1e4
+"""W: weight of the soft rows' slacks; violation only where unavoidable."""
+EQUALITY_WEIGHT = 1e2
+"""Weight of ‖A q̈ − b‖² in the relaxed tier: W/100, so a soft row given up costs a hundredth
+of what the equality it makes room for is off (collisions first, the grasp kept closely)."""
+
+
+class Braking(NamedTuple):
+    qdd: np.ndarray
+    status: str
+    """'braked', 'relaxed' or 'clipped' (module docstring)."""
+    backend: str
+
+
+class Fallback:
+    """The braking tiers of one controller (its weights, bounds and a solver)."""
+
+    def __init__(self, nq: int, w_acc: float, w_zero: float, tau: float, accel: np.ndarray,
+                 solver: QPSolver):
+        self.n = nq
+        self.w_acc, self.w_zero, self.tau = w_acc, w_zero, tau
+        self.accel = np.asarray(accel, dtype=float)
+        self.solver = solver
+
+    def reset(self) -> None:
+        self.solver.reset()
+
+    def brake(self, qd: np.ndarray, lb: np.ndarray, ub: np.ndarray, a_rows: np.ndarray,
+              a_rhs: np.ndarray, soft_rows: np.ndarray, soft_rhs: np.ndarray) -> Braking:
+        """q̈ from the first tier that solves (rows ``a_rows q̈ = a_rhs`` and soft rows
+        ``soft_rows q̈ ≤ soft_rhs``)."""
+        for hard_eq, status in ((True, "braked"), (False, "relaxed")):
+            sol = self._solve(qd, lb, ub, a_rows, a_rhs, soft_rows, soft_rhs, hard_eq=hard_eq)
+            if sol is not None:
+                return Braking(sol[0], status, sol[1])
+        return Braking(np.clip(-qd / self.tau, lb, ub), "clipped", "none")
+
+    def _solve(self, qd, lo, hi, a_rows, a_rhs, soft_rows, soft_rhs, *, hard_eq: bool
+               ) -> tuple[np.ndarray, str] | None:
+        n, k = self.n, len(soft_rows)
+        h = np.zeros((n + k, n + k))
+        h[np.arange(n), np.arange(n)] = 2 * (self.w_acc + self.w_zero)
+        h[np.arange(n, n + k), np.arange(n, n + k)] = 2 * BRAKE_SLACK_WEIGHT
+        grad = np.concatenate([2 * self.w_zero * qd / self.tau, np.zeros(k)])
+        if hard_eq:
+            a_mat, b = np.hstack([a_rows, np.zeros((len(a_rows), k))]), a_rhs
+        else:
+            h[:n, :n] += 2 * EQUALITY_WEIGHT * (a_rows.T @ a_rows)
+            grad[:n] -= 2 * EQUALITY_WEIGHT * (a_rows.T @ a_rhs)
+            a_mat, b = np.zeros((0, n + k)), np.zeros(0)
+        qp = QP(h, grad, A=a_mat, b=b, C=np.hstack([soft_rows, -np.eye(k)]), u=soft_rhs,
+                lb=np.concatenate([lo, np.zeros(k)]), ub=np.concatenate([hi, np.full(k, np.inf)]))
+        sol = self.solver.solve(qp)
+        if not sol.ok:
+            return None
+        return sol.x[:n].copy(), sol.backend

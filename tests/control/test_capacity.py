@@ -1,0 +1,58 @@
+"""Braking capacity over the constrained motion: a feasible lower bound of the LP."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from reactdsl.control.capacity import NullSpace
+
+
+def _lp(j: np.ndarray, a_rows: np.ndarray, accel: np.ndarray) -> float:
+    """max j·x s.t. A x = 0, |x| ≤ a (the exact capacity)."""
+    res = linprog(-j, A_eq=a_rows, b_eq=np.zeros(len(a_rows)),
+                  bounds=list(zip(-accel, accel, strict=True)), method="highs")
+    assert res.success
+    return -res.fun
+
+
+def test_without_equalities_it_is_the_box_optimum() -> None:
+    ns = NullSpace(np.array([1.0, 2.0, 4.0]))
+    ns.update(np.zeros((0, 3)))
+    assert not ns.coupled
+    np.testing.assert_allclose(ns.capacity(np.array([[1.0, -0.5, 0.25]])), [1 + 1 + 1])
+    np.testing.assert_allclose(ns.coordinate_capacity(), [1.0, 2.0, 4.0])
+
+
+def test_a_held_coordinate_gets_what_its_holder_can_give() -> None:
+    # x2 = 2 x0 (an object moved through a lever arm of 2 by joint 0): x2 can reach
+    # 2 a0 = 2, not its own bound 10
+    accel = np.array([1.0, 1.0, 10.0])
+    ns = NullSpace(accel)
+    ns.update(np.array([[2.0, 0.0, -1.0]]))
+    cap = ns.coordinate_capacity()
+    np.testing.assert_allclose(cap, [1.0, 1.0, 2.0], atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_lower_bounds_are_feasible_and_close(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n, m = 8, int(rng.integers(1, 5))
+    accel = rng.uniform(0.1, 5.0, n)
+    a_rows = rng.normal(size=(m, n))
+    rows = rng.normal(size=(4, n))
+    ns = NullSpace(accel)
+    ns.update(a_rows)
+    got = ns.capacity(rows)
+    exact = np.array([_lp(j, a_rows, accel) for j in rows])
+    assert np.all(got <= exact + 1e-9)          # a lower bound: barriers stay conservative
+    assert np.all(got >= 0.5 * exact)           # and not a useless one (median 0.88)
+
+
+def test_a_row_the_equalities_fix_keeps_the_box_capacity() -> None:
+    # a resting object: x1 = 0 by an equality; its limit barrier is left to that row
+    accel = np.array([2.0, 3.0])
+    ns = NullSpace(accel)
+    ns.update(np.array([[0.0, 1.0]]))
+    np.testing.assert_allclose(ns.coordinate_capacity(), [2.0, 3.0])
