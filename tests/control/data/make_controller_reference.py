@@ -8,10 +8,11 @@ The states are not stored: the test rebuilds them by integrating the recorded qÌ
 script checks bit for bit, and then calls ``Controller.step`` on each state in order (open
 loop: a step that differs cannot move the later states).
 
-The committed data were recorded with the controller of commit e2a31b3, before the speed-up
-of issue #4 item 7 (to re-record with that code: check it out into a worktree and run this
-script with that worktree first on PYTHONPATH). Run it only to re-record after an intended
-change of the controller's results:
+The committed data were first recorded with the controller of commit e2a31b3, before the
+speed-up of issue #4 item 7, which matched them to â‰¤ 1e-11; they were re-recorded with commit
+e05bb93, whose results differ on purpose (braking capacities over the constrained motion,
+the braking barrier on hard inequality rows, the new fallback tiers). Run it only to
+re-record after an intended change of the controller's results:
 
     .venv/bin/python tests/control/data/make_controller_reference.py
 """
