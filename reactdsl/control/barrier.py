@@ -16,7 +16,10 @@ Braking capacity and design deceleration::
     c_k = Σ_i |J_d,ki| a_i          (the largest d̈ the box |q̈| ≤ a can give the row alone)
     a_k = β c_k,   β = BRAKING_FRACTION
 
-so the rows of several pairs, the mode's hard rows and the drift share the rest.
+so the rows of several pairs, the mode's hard rows and the drift share the rest. In a mode
+with equality rows (a grasp, a closed chain) c_k is instead the capacity over the
+constrained motion (``capacity.NullSpace``; ``select_coupled``, ``rhs_coupled``): the box
+overstates what a held object's row can get (measured on delta: 15.9 against 5.07 m/s²).
 
 Speed profile and barrier. With δ = a_k τ_b² / 2,
 

@@ -29,3 +29,19 @@ def test_sampling_is_reproducible_and_rejects_collisions(compiled) -> None:
     assert [s.q.tolist() for s in a.states] == [s.q.tolist() for s in b.states]
     never = StateSampler(c, min_distance=lambda q, t, m: -1.0).sample(0, 2, max_tries=20)
     assert never.states == [] and never.tries == 20
+
+
+def test_objects_on_moving_surfaces_move_with_them(compiled) -> None:
+    c = compiled("delta")
+    sampler = StateSampler(c)
+    start = c.graph.start                         # every box on its turning carrier
+    got = sampler.sample(start, 2, seed=0, max_tries=200)
+    assert got.states
+    vel = sampler.rows.velocity[start].equality
+    for s in got.states:
+        assert s.qd.any()                         # the turntables carry the boxes along
+        out = c.mode_function(start)(s.q, s.qd, np.array([s.t]))
+        fd, g = out[2].ravel(), out[4].ravel()          # ḟ = J q̇ + ∂f/∂t, g = G q̇ + g₀
+        eq = sampler.rows.position[start].equality
+        assert np.abs(fd[eq]).max(initial=0) < 1e-9    # equalities at rest to first order
+        assert np.abs(g[vel]).max(initial=0) < 1e-9     # no slip on the carriers

@@ -23,12 +23,11 @@ FULL = os.environ.get("REACTDSL_FULL_SAFETY") == "1"
 TOL = 1e-3
 
 # (states, switches) per task in the default run; the full protocol is 50 × 20.
-REDUCED = {"lever": (6, 5), "dual": (5, 5), "pr2": (5, 5)}
+REDUCED = {"lever": (6, 5), "dual": (5, 5), "pr2": (5, 5), "delta": (4, 5)}
 TASKS = ["lever", "dual", "pr2", "delta"] if FULL else list(REDUCED)
-# Modes whose hard rows the controllers cannot keep yet: the dual arm's held modes, where the
-# held cube's equality rows and the box bounds on q̈ become infeasible together (even the brake
-# QP fails, the controller clips, rows drift by up to ~2e-2). Distances and limits are still
-# asserted there.
+# Modes whose hard rows the controllers cannot keep yet: none exempt. With the full protocol
+# (REACTDSL_FULL_SAFETY=1) lever and delta pass; dual and pr2 do not yet (docs/results.md:
+# dual 2 of 50 episodes below the margin, pr2 9 of 50 with a grasp given way).
 HARD_ROWS_EXEMPT: dict[str, set[int]] = {}
 
 
