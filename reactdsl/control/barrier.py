@@ -18,7 +18,7 @@ Braking capacity and design deceleration::
 
 so the rows of several pairs, the mode's hard rows and the drift share the rest. In a mode
 with equality rows (a grasp, a closed chain) c_k is instead the capacity over the
-constrained motion (``capacity.NullSpace``; ``select_coupled``, ``rhs_coupled``): the box
+constrained motion (``capacity.NullSpace``; ``select(capacity=…)``, ``rhs(coupled=True)``): the box
 overstates what a held object's row can get (measured on delta: 15.9 against 5.07 m/s²).
 
 Speed profile and barrier. With δ = a_k τ_b² / 2,
@@ -117,13 +117,20 @@ class BrakingBarrier:
         return _braking_barrier(d - self.margin, dd, a, self.tau)
 
     # ---- the controller's collision rows (C kernels of ``native`` where available) ----
-    def select(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray
-               ) -> tuple[np.ndarray | None, np.ndarray]:
+    def select(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray,
+               capacity: np.ndarray | None = None) -> tuple[np.ndarray | None, np.ndarray]:
         """(indices of the active rows, None when all are active; a_k of the active rows):
-        ``active`` and ``design`` (kernel ``rd_select``, else numpy: the same numbers)."""
+        ``active`` and ``design`` (kernel ``rd_select``, else numpy: the same numbers).
+        With ``capacity`` (a mode with equality rows: c_k over the constrained motion,
+        ``capacity.NullSpace.capacity``) a_k = β c_k instead of β Σ|J_d| a."""
         k = self._kernel(len(d))
         if k is None:
-            keep, a = self.active_design(d, jd, dd)
+            if capacity is None:
+                keep, a = self.active_design(d, jd, dd)
+            else:
+                a = np.maximum(self.fraction * capacity, MIN_BRAKING)
+                v = np.maximum(-dd, 0.0)
+                keep = d - self.margin < self.zone + v * (v / (2.0 * a) + SPEED_HORIZON)
             if keep.all():
                 return None, a
             idx = np.flatnonzero(keep)
@@ -133,43 +140,32 @@ class BrakingBarrier:
         buf["d"][:kk] = d
         buf["jd"][:kk] = jd
         buf["dd"][:kk] = dd
+        cap = None
+        if capacity is not None:
+            buf["cap"][:kk] = capacity
+            cap = addr["cap"]
         n = lib.rd_select(kk, len(self.accel), addr["d"], addr["jd"], addr["dd"],
-                          addr["accel"], self.margin, self.zone, self.fraction, MIN_BRAKING,
-                          SPEED_HORIZON, addr["keep"], addr["a"])
+                          addr["accel"], cap, self.margin, self.zone, self.fraction,
+                          MIN_BRAKING, SPEED_HORIZON, addr["keep"], addr["a"])
         a = buf["a"][:n].copy()
         return (None, a) if n == kk else (buf["keep"][:n].astype(int), a)
 
-    def select_coupled(self, d: np.ndarray, dd: np.ndarray, capacity: np.ndarray
-                       ) -> tuple[np.ndarray | None, np.ndarray]:
-        """``select`` in a mode with equality rows: a_k = β c_k from the capacity c_k over
-        the constrained motion (``capacity.NullSpace.capacity``), not from the box."""
-        a = np.maximum(self.fraction * capacity, MIN_BRAKING)
-        v = np.maximum(-dd, 0.0)
-        keep = d - self.margin < self.zone + v * (v / (2.0 * a) + SPEED_HORIZON)
-        if keep.all():
-            return None, a
-        idx = np.flatnonzero(keep)
-        return idx, a[idx]
-
-    def rhs_coupled(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray, drift: np.ndarray,
-                    a: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
-        """``rhs`` in a mode with equality rows: ĉ_k is also at most the constrained
-        capacity a_k / β (the box alone overstates what a coupled row can get)."""
-        need = self.required_design(d, dd, a)
-        cap = np.minimum(np.maximum(jd * lb, jd * ub).sum(axis=1), a / self.fraction) + drift
-        need = np.minimum(need, cap - CAPACITY_RESERVE * np.abs(cap))
-        return drift - need
-
     def rhs(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray, drift: np.ndarray,
-            a: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+            a: np.ndarray, lb: np.ndarray, ub: np.ndarray, coupled: bool = False
+            ) -> np.ndarray:
         """The right-hand side ``drift − need`` of the collision rows ``−J_d q̈ ≤ drift − need``
         (d̈ ≥ need): need = min(r_k, ĉ_k − CAPACITY_RESERVE |ĉ_k|), r_k the barrier with the
         design decelerations ``a``, ĉ_k = Σ max(J_d lb, J_d ub) + drift the most the box
-        [lb, ub] of the step can give the row alone (kernel ``rd_rhs``, else numpy)."""
+        [lb, ub] of the step can give the row alone; ``coupled`` (``a`` from capacities over
+        the constrained motion): ĉ_k = min(Σ max(J_d lb, J_d ub), a_k / β) + drift, since
+        the box alone overstates what a coupled row can get (kernel ``rd_rhs``, else numpy)."""
         k = self._kernel(len(d))
         if k is None:
             need = self.required_design(d, dd, a)
-            cap = np.maximum(jd * lb, jd * ub).sum(axis=1) + drift
+            cap = np.maximum(jd * lb, jd * ub).sum(axis=1)
+            if coupled:
+                cap = np.minimum(cap, a / self.fraction)
+            cap = cap + drift
             need = np.minimum(need, cap - CAPACITY_RESERVE * np.abs(cap))
             return drift - need
         lib, buf, addr = k
@@ -181,9 +177,13 @@ class BrakingBarrier:
         buf["a"][:kk] = a
         buf["lb"][:] = lb
         buf["ub"][:] = ub
+        limit = None
+        if coupled:
+            buf["cap"][:kk] = a / self.fraction
+            limit = addr["cap"]
         lib.rd_rhs(kk, len(self.accel), addr["d"], addr["jd"], addr["dd"], addr["drift"],
-                   addr["a"], addr["lb"], addr["ub"], self.margin, self.tau, self.tau**2,
-                   CAPACITY_RESERVE, addr["rhs"])
+                   addr["a"], addr["lb"], addr["ub"], limit, self.margin, self.tau,
+                   self.tau**2, CAPACITY_RESERVE, addr["rhs"])
         return buf["rhs"][:kk].copy()
 
     def _kernel(self, rows: int) -> tuple | None:
@@ -197,7 +197,7 @@ class BrakingBarrier:
                 self._native = False
                 return None
             n, size = len(self.accel), max(16, 2 * rows)
-            buf = {name: np.zeros(size) for name in ("d", "dd", "drift", "a", "rhs")}
+            buf = {name: np.zeros(size) for name in ("d", "dd", "drift", "a", "rhs", "cap")}
             buf["jd"] = np.zeros((size, n))
             buf["keep"] = np.zeros(size, dtype=np.int32)
             buf["lb"], buf["ub"] = np.zeros(n), np.zeros(n)

@@ -28,28 +28,51 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import native
+
 RANK_TOL = 1e-9
 """Relative singular value below which a direction of A is treated as absent."""
+REFRESH = 5
+"""Updates (control steps) between two SVDs of the same mode's equality rows (25 ms at
+200 Hz)."""
 FIXED_TOL = 1e-6
 """c(j) below this share of the box's Σ|jᵢ| aᵢ: the row is fixed by the equalities."""
 
 
 class NullSpace:
-    """The null space of one step's equality rows and the capacities of rows within it."""
+    """The null space of a mode's equality rows and the capacities of rows within it.
+
+    P is recomputed (an SVD) when the mode changes and every ``REFRESH`` updates in between;
+    it turns slowly with q, and the capacities are lower bounds sized with a fraction β < 1
+    anyway. ``coordinate_capacity`` is cached with P (the same array object until P changes,
+    so callers may cache what they derive from it by identity)."""
 
     def __init__(self, accel: np.ndarray):
-        self.accel = np.maximum(np.asarray(accel, dtype=float), 1e-12)
+        self.accel = np.ascontiguousarray(np.maximum(np.asarray(accel, dtype=float), 1e-12))
         self.projector: np.ndarray | None = None
         """P (n × n), or None when the mode has no equality rows (P = I)."""
+        self._key: object = None
+        self._age = 0
+        self._coords: np.ndarray | None = None
+        self._native: tuple | bool | None = None
 
-    def update(self, a_rows: np.ndarray) -> None:
-        """Set P from the equality rows A (m × n) of this step."""
+    def reset(self) -> None:
+        """Recompute P on the next ``update`` (the state jumped)."""
+        self._key = None
+
+    def update(self, a_rows: np.ndarray, key: object = None) -> None:
+        """Set P from the equality rows A (m × n) of this step; with a ``key`` (the mode),
+        only when the key changes or P is ``REFRESH`` updates old."""
+        if key is not None and key == self._key and self._age < REFRESH:
+            self._age += 1
+            return
+        self._key, self._age, self._coords = key, 1, None
         if not len(a_rows):
             self.projector = None
             return
         _, s, vt = np.linalg.svd(a_rows * self.accel, full_matrices=False)
         vr = vt[s > RANK_TOL * max(float(s[0]), 1e-300)]
-        self.projector = np.eye(a_rows.shape[1]) - vr.T @ vr
+        self.projector = np.ascontiguousarray(np.eye(a_rows.shape[1]) - vr.T @ vr)
 
     @property
     def coupled(self) -> bool:
@@ -59,7 +82,24 @@ class NullSpace:
         """Lower bound of c(j) for each row j of ``rows`` (k × n). A row that the
         equalities fix (j in the row space of A, c(j) = 0: a resting object's coordinate)
         gets the box's Σ|jᵢ| aᵢ instead: its motion is the equality rows' to decide, and a
-        barrier designed for zero deceleration would forbid what they ask."""
+        barrier designed for zero deceleration would forbid what they ask. (Kernel
+        ``rd_capacity`` where available, else ``capacity_numpy``: the same formulas.)"""
+        if self.projector is None:
+            return np.abs(rows) @ self.accel
+        k = self._kernel()
+        if k is None:
+            return self.capacity_numpy(rows)
+        lib, work = k
+        rows = np.ascontiguousarray(rows, dtype=float)
+        out = np.empty(len(rows))
+        n = len(self.accel)
+        lib.rd_capacity(len(rows), n, native.address(rows), native.address(self.accel),
+                        native.address(self.projector), FIXED_TOL, native.address(work),
+                        native.address(out))
+        return out
+
+    def capacity_numpy(self, rows: np.ndarray) -> np.ndarray:
+        """``capacity`` in numpy (the reference of the kernel)."""
         free = np.abs(rows) @ self.accel
         if self.projector is None:
             return free
@@ -77,7 +117,19 @@ class NullSpace:
 
     def coordinate_capacity(self) -> np.ndarray:
         """c(e_i) for every coordinate: how hard coordinate i alone can be braked (its own
-        bound aᵢ when nothing couples it)."""
-        if self.projector is None:
-            return self.accel.copy()
-        return self.capacity(np.eye(len(self.accel)))
+        bound aᵢ when nothing couples it); cached with P (read-only)."""
+        if self._coords is None:
+            if self.projector is None:
+                c = self.accel.copy()
+            else:
+                c = self.capacity(np.eye(len(self.accel)))
+            c.flags.writeable = False
+            self._coords = c
+        return self._coords
+
+    def _kernel(self) -> tuple | None:
+        k = self._native
+        if k is None:
+            lib = native.library()
+            k = self._native = (lib, np.zeros(3 * len(self.accel))) if lib is not None else False
+        return k or None

@@ -158,6 +158,7 @@ class Controller:
         two, the same episode differed by ~1e-31 in q̇ after one decision, then by more)."""
         self._last = None
         self.observer.reset()
+        self.null_space.reset()
         self.solver.reset()
         self.fallback.reset()
         if self.collisions is not None:
@@ -201,7 +202,7 @@ class Controller:
         rows = np.concatenate((jac, big_g))
         rhs = np.concatenate((-self.kp * f.ravel() - self.kd * fd.ravel() - fdd0.ravel(),
                               -g.ravel() / self.tau - gd0.ravel()))
-        self.null_space.update(rows[self._eq_rows[mode]])
+        self.null_space.update(rows[self._eq_rows[mode]], key=mode)
         ineq = self._pos_ineq[mode]
         if len(ineq):
             a = np.maximum(BRAKING_FRACTION * self.null_space.capacity(rows[ineq]), 1e-3)
@@ -279,6 +280,7 @@ class Controller:
         last = self._last
         if last is None or not 0.0 < t - last[0] <= 1.5 * self.dt:
             qdd = np.zeros_like(qd)
+            self.null_space.reset()            # a jump: P of this state, not a kept one
         else:
             qdd = last[1]
         h = 0.5 * self.dt
@@ -298,10 +300,8 @@ class Controller:
         plan = self._plan(mode, target)
         rows, rhs = self._hard_rows(mode, qm, qdm, tm)
         ns = self.null_space
-        if ns.coupled:
-            lb, ub = self.bounds.box_coupled(q, qd, self.tau, ns.coordinate_capacity())
-        else:
-            lb, ub = self.bounds.box(q, qd, self.tau)
+        lb, ub = self.bounds.box(q, qd, self.tau,
+                                 ns.coordinate_capacity() if ns.coupled else None)
         a_rows, a_rhs = rows[plan.eq], rhs[plan.eq]
         c_rows, c_rhs = rows[plan.ineq], rhs[plan.ineq]
         min_d, coll = np.inf, 0
@@ -310,10 +310,8 @@ class Controller:
             d, jd, dd, drift = self.collisions.rows(q, qd, t, mode, braking=self.braking_act)
             pairs = self.collisions.last_pairs
             if len(d):
-                if ns.coupled:
-                    keep, a_k = self.barrier.select_coupled(d, dd, ns.capacity(jd))
-                else:
-                    keep, a_k = self.barrier.select(d, jd, dd)
+                keep, a_k = self.barrier.select(d, jd, dd,
+                                                ns.capacity(jd) if ns.coupled else None)
                 if keep is not None:
                     d, jd, dd, drift, pairs = d[keep], jd[keep], dd[keep], drift[keep], \
                         pairs[keep]
@@ -322,8 +320,7 @@ class Controller:
                 min_d = float(d.min())
                 drift = drift + self.observer.correction(pairs, dd, t)
                 coll_rows = -jd
-                rhs_fn = self.barrier.rhs_coupled if ns.coupled else self.barrier.rhs
-                coll_rhs = rhs_fn(d, jd, dd, drift, a_k, lb, ub)
+                coll_rhs = self.barrier.rhs(d, jd, dd, drift, a_k, lb, ub, ns.coupled)
         # soft target: least-squares rows M q̈ ≈ m and slackened rows D q̈ − ε ≤ e
         k = plan.k
         m_count = 0

@@ -73,17 +73,42 @@ class AccelerationBounds:
             self._cache[("numpy", tau)] = c
         return c
 
-    def box(self, q: np.ndarray, qd: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
+    def box(self, q: np.ndarray, qd: np.ndarray, tau: float,
+            capacity: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(lb, ub) on q̈ for the state (q, q̇) (the C kernel ``rd_box`` where available, else
-        ``box_numpy``: the same numbers)."""
+        ``box_numpy``: the same numbers); with ``capacity``, the box of ``box_coupled``."""
         kernel = self._kernel(tau)
         if kernel is None:
+            if capacity is not None:
+                return self.box_coupled(q, qd, tau, capacity)
             return self.box_numpy(q, qd, tau)
+        if capacity is not None:
+            kernel = self._coupled_kernel(tau, capacity, kernel)
         fn, args, qbuf, qdbuf, lb, ub = kernel
         qbuf[:] = q
         qdbuf[:] = qd
         fn(*args)
         return lb.copy(), ub.copy()
+
+    def _coupled_kernel(self, tau: float, capacity: np.ndarray, plain: tuple) -> tuple:
+        """``rd_box`` on a copy of the table whose barrier columns (2a, δ, √(2aδ), a) hold
+        the design of ``box_coupled``; rebuilt when ``capacity`` is another array object
+        (``NullSpace.coordinate_capacity`` keeps one per projector)."""
+        key = ("coupled", tau)
+        entry = self._cache.get(key)
+        if entry is None:
+            fn, args, qbuf, qdbuf, lb, ub = plain
+            table = self._cache[("table", tau)][0].copy()
+            args = (args[0], args[1], args[2], native.address(table), *args[4:])
+            entry = self._cache[key] = [None, table, (fn, args, qbuf, qdbuf, lb, ub)]
+        if entry[0] is not capacity:
+            a = np.maximum(LIMIT_BRAKING_FRACTION * np.minimum(capacity, self.accel), 1e-3)
+            delta = 0.5 * a * tau**2
+            table = entry[1]
+            table[:, 3], table[:, 4], table[:, 5], table[:, 6] = \
+                2.0 * a, delta, np.sqrt(2.0 * a * delta), a
+            entry[0] = capacity
+        return entry[2]
 
     def _kernel(self, tau: float) -> tuple | None:
         """``rd_box`` with its argument buffers for τ (None: no kernels)."""

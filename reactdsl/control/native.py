@@ -40,7 +40,7 @@ SOURCE = r"""
 #include <math.h>
 #include <string.h>
 
-#define RD_VERSION 2
+#define RD_VERSION 3
 int rd_version(void) { return RD_VERSION; }
 
 /* np.maximum / np.minimum: NaN if either is NaN */
@@ -255,13 +255,15 @@ int rd_witness(const rd_mode *m, const rd_world *w, const double *qd, int count,
    d_k - margin < zone + v (v / (2 a_k) + horizon), v = max(-dd_k, 0). Writes the kept
    indices (ascending) and their a_k; returns how many. */
 int rd_select(int K, int nv, const double *d, const double *jd, const double *dd,
-              const double *accel, double margin, double zone, double fraction,
-              double min_braking, double horizon, int *keep, double *a_out) {
+              const double *accel, const double *cap, double margin, double zone,
+              double fraction, double min_braking, double horizon, int *keep,
+              double *a_out) {
     int n = 0;
     for (int k = 0; k < K; ++k) {
         const double *row = jd + (long)nv * k;
         double s = 0.0;
-        for (int i = 0; i < nv; ++i) s += fabs(row[i]) * accel[i];
+        if (cap) s = cap[k];
+        else for (int i = 0; i < nv; ++i) s += fabs(row[i]) * accel[i];
         double a = mx(fraction * s, min_braking);
         double v = mx(-dd[k], 0.0);
         if (d[k] - margin < zone + v * (v / (2.0 * a) + horizon)) {
@@ -275,10 +277,12 @@ int rd_select(int K, int nv, const double *d, const double *jd, const double *dd
 
 /* The collision rows' right-hand side drift - need (QP row -jd qdd <= drift - need):
    need = min(r, cap - reserve |cap|), r the braking barrier (barrier.braking_barrier with
-   e = d - margin, de = dd, a_k), cap = sum_i max(jd_i lb_i, jd_i ub_i) + drift. */
+   e = d - margin, de = dd, a_k), cap = min(sum_i max(jd_i lb_i, jd_i ub_i), limit_k) + drift
+   (limit: NULL, or the capacities over the constrained motion). */
 void rd_rhs(int K, int nv, const double *d, const double *jd, const double *dd,
             const double *drift, const double *a, const double *lb, const double *ub,
-            double margin, double tau, double tau2, double reserve, double *rhs) {
+            const double *limit, double margin, double tau, double tau2, double reserve,
+            double *rhs) {
     for (int k = 0; k < K; ++k) {
         double e = d[k] - margin, ed = dd[k], ak = a[k];
         double delta = 0.5 * ak * tau2;
@@ -290,9 +294,52 @@ void rd_rhs(int K, int nv, const double *d, const double *jd, const double *dd,
         const double *row = jd + (long)nv * k;
         double cap = 0.0;
         for (int i = 0; i < nv; ++i) cap += mx(row[i] * lb[i], row[i] * ub[i]);
+        if (limit) cap = mn(cap, limit[k]);
         cap = cap + drift[k];
         double need = mn(r, cap - reserve * fabs(cap));
         rhs[k] = drift[k] - need;
+    }
+}
+
+/* ---- capacity over the constrained motion (capacity.py, NullSpace.capacity) -------- */
+
+/* rows: K x n, accel: n, P: n x n (symmetric), work: 3n. For each row j, with
+   js = j o a: free = sum |js_i|; best = max over w in {sign(js), sign(P js), P js} of
+   js . y / max|y|, y = P w (skipped when max|y| <= 1e-12); out = best if best >
+   fixed_tol * free, else free. */
+void rd_capacity(int K, int n, const double *rows, const double *accel, const double *P,
+                 double fixed_tol, double *work, double *out) {
+    double *js = work, *pj = work + n, *y = work + 2 * n;
+    for (int k = 0; k < K; ++k) {
+        const double *row = rows + (long)n * k;
+        double free = 0.0;
+        for (int i = 0; i < n; ++i) {
+            js[i] = row[i] * accel[i];
+            free += fabs(row[i]) * accel[i];
+        }
+        for (int i = 0; i < n; ++i) {
+            double s = 0.0;
+            for (int l = 0; l < n; ++l) s += P[(long)n * i + l] * js[l];
+            pj[i] = s;
+        }
+        double best = 0.0;
+        for (int c = 0; c < 3; ++c) {
+            double reach = 0.0, value = 0.0;
+            for (int i = 0; i < n; ++i) {
+                double s = 0.0;
+                for (int l = 0; l < n; ++l) {
+                    double w = c == 0 ? (js[l] > 0 ? 1.0 : (js[l] < 0 ? -1.0 : 0.0))
+                             : c == 1 ? (pj[l] > 0 ? 1.0 : (pj[l] < 0 ? -1.0 : 0.0))
+                             : pj[l];
+                    s += P[(long)n * i + l] * w;
+                }
+                y[i] = s;
+                reach = mx(reach, fabs(s));
+                value += js[i] * s;
+            }
+            if (reach > 1e-12) best = mx(best, value / reach);
+        }
+        out[k] = best > fixed_tol * free ? best : free;
     }
 }
 """
@@ -362,7 +409,7 @@ def _load(path: Path) -> ctypes.CDLL:
     lib = ctypes.CDLL(str(path))
     lib.rd_version.restype = _I
     lib.rd_version.argtypes = []
-    if lib.rd_version() != 2:
+    if lib.rd_version() != 3:
         raise CodegenError(f"{path}: unexpected kernel version")
     lib.rd_box.restype = None
     lib.rd_box.argtypes = [_I, _P, _P, _P, _D, _P, _P]
@@ -371,9 +418,11 @@ def _load(path: Path) -> ctypes.CDLL:
     lib.rd_witness.restype = _I
     lib.rd_witness.argtypes = [_P, _P, _P, _I, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P]
     lib.rd_select.restype = _I
-    lib.rd_select.argtypes = [_I, _I, _P, _P, _P, _P, _D, _D, _D, _D, _D, _P, _P]
+    lib.rd_select.argtypes = [_I, _I, _P, _P, _P, _P, _P, _D, _D, _D, _D, _D, _P, _P]
     lib.rd_rhs.restype = None
-    lib.rd_rhs.argtypes = [_I, _I, _P, _P, _P, _P, _P, _P, _P, _D, _D, _D, _D, _P]
+    lib.rd_rhs.argtypes = [_I, _I, _P, _P, _P, _P, _P, _P, _P, _P, _D, _D, _D, _D, _P]
+    lib.rd_capacity.restype = None
+    lib.rd_capacity.argtypes = [_I, _I, _P, _P, _P, _D, _P, _P]
     return lib
 
 

@@ -56,3 +56,31 @@ def test_a_row_the_equalities_fix_keeps_the_box_capacity() -> None:
     ns = NullSpace(accel)
     ns.update(np.array([[0.0, 1.0]]))
     np.testing.assert_allclose(ns.coordinate_capacity(), [2.0, 3.0])
+
+
+def test_the_kernel_gives_the_numpy_numbers() -> None:
+    from reactdsl.control import native
+
+    if native.library() is None:
+        pytest.skip("no C kernels on this machine")
+    rng = np.random.default_rng(5)
+    accel = rng.uniform(0.1, 5.0, 9)
+    ns = NullSpace(accel)
+    ns.update(rng.normal(size=(3, 9)))
+    rows = rng.normal(size=(6, 9))
+    rows[0] = 0.0                                 # a zero row: capacity 0 both ways
+    np.testing.assert_allclose(ns.capacity(rows), ns.capacity_numpy(rows), rtol=1e-12,
+                               atol=1e-14)
+
+
+def test_the_projector_is_kept_within_a_mode_and_renewed_on_a_new_one() -> None:
+    from reactdsl.control.capacity import REFRESH
+
+    ns = NullSpace(np.ones(2))
+    ns.update(np.array([[1.0, 0.0]]), key=0)
+    first = ns.projector
+    for _ in range(REFRESH - 1):
+        ns.update(np.array([[0.0, 1.0]]), key=0)
+    assert ns.projector is first                  # kept: P turns slowly with q
+    ns.update(np.array([[0.0, 1.0]]), key=1)
+    np.testing.assert_allclose(ns.projector, [[1.0, 0.0], [0.0, 0.0]], atol=1e-12)

@@ -75,3 +75,19 @@ def test_coupled_box_designs_the_limit_barrier_for_the_coupled_capacity() -> Non
     want = -braking_barrier(np.array([0.3]), np.array([-0.8]), LIMIT_BRAKING_FRACTION * 1.0, 0.2)
     np.testing.assert_allclose(ub[0], max(want[0], -4.0))
     assert ub[0] < b.box_numpy(q, qd, 0.2)[1][0]
+
+
+def test_coupled_box_kernel_gives_the_numpy_numbers() -> None:
+    from reactdsl.control import native
+
+    if native.library() is None:
+        pytest.skip("no C kernels on this machine")
+    b = _bounds()
+    q, qd = np.array([0.7, 0.3]), np.array([0.8, -0.2])
+    cap = np.array([1.0, 2.5])
+    got = b.box(q, qd, 0.2, cap)
+    np.testing.assert_allclose(got, b.box_coupled(q, qd, 0.2, cap), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(b.box(q, qd, 0.2), b.box_numpy(q, qd, 0.2), rtol=0, atol=1e-15)
+    other = np.array([3.0, 2.5])                  # another capacity array: table rebuilt
+    np.testing.assert_allclose(b.box(q, qd, 0.2, other), b.box_coupled(q, qd, 0.2, other),
+                               rtol=0, atol=1e-15)

@@ -94,6 +94,18 @@ def test_barrier_kernels_give_the_numpy_rows() -> None:
         np.testing.assert_allclose(fast.rhs(d, jd, dd, drift, np.abs(drift) + 0.1, lb, ub),
                                    ref.rhs(d, jd, dd, drift, np.abs(drift) + 0.1, lb, ub),
                                    rtol=1e-13, atol=1e-13)
+        # a mode with equality rows: design from given capacities, ĉ capped by them
+        cap = rng.uniform(0.0, 3.0, k)
+        idx, a = fast.select(d, jd, dd, cap)
+        idx0, a0 = ref.select(d, jd, dd, cap)
+        assert (idx is None) == (idx0 is None)
+        if idx is not None:
+            assert np.array_equal(idx, idx0)
+        np.testing.assert_allclose(a, a0, rtol=1e-14)
+        a_all = np.maximum(0.5 * cap, 1e-3)
+        np.testing.assert_allclose(fast.rhs(d, jd, dd, drift, a_all, lb, ub, True),
+                                   ref.rhs(d, jd, dd, drift, a_all, lb, ub, True),
+                                   rtol=1e-13, atol=1e-13)
 
 
 def test_views_read_what_the_accessors_return(scene) -> None:
