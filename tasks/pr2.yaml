@@ -60,13 +60,16 @@ robots:
         l_gripper_r_finger_joint: 0.25
         l_gripper_l_finger_tip_joint: 0.25
         l_gripper_r_finger_tip_joint: 0.25
-      # Velocity limits come from the URDF (the torso's is only 0.013 m/s, as on the real
-      # robot); its acceleration bound is lowered to match. The head is slowed from the
-      # URDF's 6 and 5 rad/s: the camera's pointing cone has a velocity-product term
-      # (~|q̇|²) that at 1.4 rad/s of head pan alone exceeded what the joints can brake.
-      limits: {acceleration: 4.0}
+      # Joints are slowed to 1.5 rad/s from the URDF's 2.1-3.6 (as the dual task's Pandas):
+      # the grasp and pointing rows have velocity-product terms (~|q̇|²) that at full URDF
+      # speed exceeded what the joints can brake through a grasp. Measured on the safety
+      # protocol's failing episodes: 5 of 5 broke a grasp (up to 0.07) at URDF speeds, 0 of 5
+      # at 1.5 rad/s. The torso keeps the URDF's 0.013 m/s (as on the real robot), with its
+      # acceleration bound lowered to match; the head (URDF: 6 and 5 rad/s) is slowed to
+      # 1 rad/s: the camera's pointing cone alone overshot at 1.4 rad/s of head pan.
+      limits: {acceleration: 4.0, velocity: 1.5}
       overrides:
-        torso_lift_joint: {acceleration: 0.1}
+        torso_lift_joint: {acceleration: 0.1, velocity: 0.013}
         head_pan_joint: {velocity: 1.0}
         head_tilt_joint: {velocity: 1.0}
     grippers:
