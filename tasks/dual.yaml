@@ -44,7 +44,12 @@ frames:
 
 objects:
   - name: cube
-    joint: {type: free}
+    # The free joint's roll-pitch-yaw coordinates are singular at pitch ±90°, and the cube
+    # ends turned by −90° about y (on_right below). Its joint frame is turned by −45° about
+    # y, so the upright start and the turned end both sit at pitch ±45°, away from the
+    # singularity. At rpy 0 the held cube's rpy rates and accelerations near the end
+    # exceeded their bounds while the arms were within theirs, and the grasp gave way.
+    joint: {type: free, rpy: [0, -0.78539816, 0]}
     geometry: [{box: [0.07, 0.07, 0.07]}]     # frame at the cube's centre
     # Two handles on two adjacent faces, so that both hands fit on the cube at once:
     # each handle frame is where the gripper's TCP goes, z pointing into the cube, y along

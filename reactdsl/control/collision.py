@@ -83,6 +83,13 @@ from .capsule_fit import capsule_of
 from .moving_obstacle import FLAT_P, FLAT_PD, FLAT_R, FLAT_W, FrameMotion, points_motion
 from .pin_views import NORMAL, POINT1, POINT2, D, DistanceResults, JointPlacements
 
+BOX_ROUNDING = 0.003
+"""m: swept-sphere radius added to every primitive box of the controller's model (with
+``link_shapes="capsule"``): conservative like the capsules of meshes (the model contains the
+box), and its edges and corners are round, so the witness points and the normal of a
+box–box pair move continuously. Measured on dual: a held cube's corner approaching a wall
+went 2 mm below the margin, its predicted d̈ 0.43 m/s² against 0.09 realised."""
+
 _EMPTY = np.zeros(0)
 _I4 = np.eye(4)
 
@@ -159,6 +166,10 @@ class CollisionRows:
                     shape, local = capsule_of(go.geometry)
                     go.geometry = shape
                     go.placement = go.placement * local
+                elif isinstance(go.geometry, coal.Box) and BOX_ROUNDING > 0:
+                    box = go.geometry.clone()
+                    box.setSweptSphereRadius(BOX_ROUNDING)
+                    go.geometry = box
         elif convex_meshes:
             for go in self.geometry.geometryObjects:
                 if isinstance(go.geometry, coal.BVHModelBase):
@@ -693,13 +704,13 @@ _I2 = np.array([2, 0, 1])
 
 def curvature_radius(shape: coal.CollisionGeometry, bounding_radius: float) -> float:
     """A bound on the curvature radius at a witness point of the shape (m): the radius of
-    spheres, capsules and cylinders, 0 for boxes (flat faces; at edges and corners the
-    witness point stays put), and for convex hulls of meshes half their smallest local
+    spheres, capsules and cylinders, for boxes their swept-sphere radius (flat faces; at the
+    rounded edges and corners that radius), and for convex hulls of meshes half their smallest local
     extent (a link is roughly a cylinder of that radius)."""
     if isinstance(shape, coal.Sphere | coal.Capsule | coal.Cylinder):
         return float(shape.radius)
     if isinstance(shape, coal.Box):
-        return 0.0
+        return float(shape.getSweptSphereRadius())
     try:
         shape.computeLocalAABB()
         box = shape.aabb_local

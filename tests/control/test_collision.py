@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from reactdsl.control.collision import CollisionRows
+from reactdsl.control.collision import BOX_ROUNDING, CollisionRows
 from reactdsl.graph.collision_pairs import plan
 from reactdsl.graph.modes import expand
 from reactdsl.spec import load_task, load_text
@@ -82,7 +82,8 @@ def test_two_boxes_match_coal():
 """).replace("start: {mode: {}}", "start: {mode: {block: rest}}").replace(
         "goal: {mode: {}}", "goal: {mode: {block: rest}}")
     world, cplan, graph = _build(text)
-    rows = CollisionRows(world, cplan, graph, 0.01, 5.0)
+    rows = CollisionRows(world, cplan, graph, 0.01, 5.0, link_shapes="hull")
+    rounded = CollisionRows(world, cplan, graph, 0.01, 5.0)   # the controller's model
     for x in (-0.5, 0.0, 0.15, 0.3):          # apart, and penetrating at 0.3
         q = np.concatenate((world.neutral()[:-1], [x]))
         assert world.coordinates[-1].name == "block"
@@ -96,6 +97,13 @@ def test_two_boxes_match_coal():
                             coal.DistanceRequest(), res)
         assert d == pytest.approx(ref, abs=1e-9)
         assert dd == pytest.approx(0.0, abs=1e-12)
+        # boxes of the controller's model are rounded by BOX_ROUNDING: conservative by it
+        d_r = _pick(rounded, rounded.rows(q, np.zeros(world.nq), 0.0, graph.start),
+                    ("block/geom0", "crate/geom0"))[0]
+        if ref > 0:
+            assert d_r == pytest.approx(ref - 2 * BOX_ROUNDING, abs=1e-9)
+        else:
+            assert d_r < ref
         # the block slides along x: J_d = n_x on its coordinate, 0 elsewhere
         n = -np.asarray(res.normal)
         assert jd[-1] == pytest.approx(n[0], abs=1e-6)
@@ -252,7 +260,7 @@ def test_moving_obstacle_velocity():
         assert (dp - dm) / (2 * h) == pytest.approx(dd, abs=1e-6)
         # the box (x faces at 0.55 + v_x t, 0.65 + v_x t) is where the frame is at t; the
         # ball's centre is at (0.3, 0, 0.3), on the box's centre line while |Δy|, |Δz| < 0.05
-        assert d == pytest.approx(0.55 + v[0] * t - 0.3 - 0.005, abs=1e-6)
+        assert d == pytest.approx(0.55 + v[0] * t - 0.3 - 0.005 - BOX_ROUNDING, abs=1e-6)
 
 
 # (7) link shapes: fitted capsules contain the hulls; hulls on request ------------------------

@@ -6,6 +6,7 @@ that the goal mode is reached, with no NaN, through the expected modes, within a
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from reactdsl.control.controller import Controller
 from reactdsl.control.targets import ModeTarget
@@ -38,8 +39,14 @@ def test_dual_pick_handover_place(compiled) -> None:
     script = [labels["cube=left_top"], labels["cube=left_top+right_side"],
               labels["cube=right_side"], labels["cube=on_right"]]
     sim = _sim(c)
-    cube = c.world.index("cube/x")
-    assert sim.state.q[cube] < -0.3            # starts on the left table
+    model = c.world.model
+    data, frame = model.createData(), c.world.frame_id("cube")
+
+    def cube_at(q: np.ndarray) -> np.ndarray:     # world position of the cube's centre
+        pin.framesForwardKinematics(model, data, q)
+        return data.oMf[frame].translation.copy()
+
+    assert cube_at(sim.state.q)[0] < -0.3         # starts on the left table
     for mode in script:
         _to_mode(sim, mode, 10.0)
         assert sim.state.mode == mode, (c.graph.modes[mode].label, sim.state.t)
@@ -47,8 +54,9 @@ def test_dual_pick_handover_place(compiled) -> None:
     assert [s[1:] for s in sim.events.switches] == list(zip([c.graph.start, *script[:-1]],
                                                             script, strict=True))
     assert sim.state.t < 12.0
-    assert sim.state.q[cube] > 0.3             # it went through the window
-    assert abs(sim.state.q[cube + 2] - 0.185) < 2e-3   # resting on the right table top
+    end = cube_at(sim.state.q)
+    assert end[0] > 0.3                           # it went through the window
+    assert abs(end[2] - 0.185) < 2e-3             # resting on the right table top
 
 
 def _carry_target(sim: Simulator, box_x: int, xyz: list[float]) -> np.ndarray:
