@@ -158,7 +158,10 @@ class BrakingBarrier:
         design decelerations ``a``, ĉ_k = Σ max(J_d lb, J_d ub) + drift the most the box
         [lb, ub] of the step can give the row alone; ``coupled`` (``a`` from capacities over
         the constrained motion): ĉ_k = min(Σ max(J_d lb, J_d ub), a_k / β) + drift, since
-        the box alone overstates what a coupled row can get (kernel ``rd_rhs``, else numpy)."""
+        the box alone overstates what a coupled row can get. a_k / β is a lower bound of
+        that capacity (≥ 0.67 of it on random problems), so in an emergency the row may brake
+        somewhat less hard than it could; measured on dual, dropping the cap made more QPs
+        fail and a grasp give way by 0.048 (kernel ``rd_rhs``, else numpy)."""
         k = self._kernel(len(d))
         if k is None:
             need = self.required_design(d, dd, a)
