@@ -73,6 +73,7 @@ class NullSpace:
         _, s, vt = np.linalg.svd(a_rows * self.accel, full_matrices=False)
         vr = vt[s > RANK_TOL * max(float(s[0]), 1e-300)]
         self.projector = np.ascontiguousarray(np.eye(a_rows.shape[1]) - vr.T @ vr)
+        self._p_addr = self.projector.ctypes.data
 
     @property
     def coupled(self) -> bool:
@@ -89,13 +90,11 @@ class NullSpace:
         k = self._kernel()
         if k is None:
             return self.capacity_numpy(rows)
-        lib, work = k
+        lib, accel_addr, work_addr = k
         rows = np.ascontiguousarray(rows, dtype=float)
         out = np.empty(len(rows))
-        n = len(self.accel)
-        lib.rd_capacity(len(rows), n, native.address(rows), native.address(self.accel),
-                        native.address(self.projector), FIXED_TOL, native.address(work),
-                        native.address(out))
+        lib.rd_capacity(len(rows), len(self.accel), rows.ctypes.data, accel_addr,
+                        self._p_addr, FIXED_TOL, work_addr, out.ctypes.data)
         return out
 
     def capacity_numpy(self, rows: np.ndarray) -> np.ndarray:
@@ -131,5 +130,9 @@ class NullSpace:
         k = self._native
         if k is None:
             lib = native.library()
-            k = self._native = (lib, np.zeros(3 * len(self.accel))) if lib is not None else False
+            if lib is None:
+                k = self._native = False
+            else:
+                self._work = np.zeros(5 * len(self.accel))
+                k = self._native = (lib, native.address(self.accel), native.address(self._work))
         return k or None

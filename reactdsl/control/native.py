@@ -309,7 +309,7 @@ void rd_rhs(int K, int nv, const double *d, const double *jd, const double *dd,
    fixed_tol * free, else free. */
 void rd_capacity(int K, int n, const double *rows, const double *accel, const double *P,
                  double fixed_tol, double *work, double *out) {
-    double *js = work, *pj = work + n, *y = work + 2 * n;
+    double *js = work, *pj = work + n, *w = work + 2 * n;   /* w: 3 candidates x n */
     for (int k = 0; k < K; ++k) {
         const double *row = rows + (long)n * k;
         double free = 0.0;
@@ -319,21 +319,23 @@ void rd_capacity(int K, int n, const double *rows, const double *accel, const do
         }
         for (int i = 0; i < n; ++i) {
             double s = 0.0;
-            for (int l = 0; l < n; ++l) s += P[(long)n * i + l] * js[l];
+            const double *Pi = P + (long)n * i;
+            for (int l = 0; l < n; ++l) s += Pi[l] * js[l];
             pj[i] = s;
+        }
+        for (int l = 0; l < n; ++l) {
+            w[l] = js[l] > 0 ? 1.0 : (js[l] < 0 ? -1.0 : 0.0);
+            w[n + l] = pj[l] > 0 ? 1.0 : (pj[l] < 0 ? -1.0 : 0.0);
+            w[2 * n + l] = pj[l];
         }
         double best = 0.0;
         for (int c = 0; c < 3; ++c) {
+            const double *wc = w + (long)n * c;
             double reach = 0.0, value = 0.0;
             for (int i = 0; i < n; ++i) {
                 double s = 0.0;
-                for (int l = 0; l < n; ++l) {
-                    double w = c == 0 ? (js[l] > 0 ? 1.0 : (js[l] < 0 ? -1.0 : 0.0))
-                             : c == 1 ? (pj[l] > 0 ? 1.0 : (pj[l] < 0 ? -1.0 : 0.0))
-                             : pj[l];
-                    s += P[(long)n * i + l] * w;
-                }
-                y[i] = s;
+                const double *Pi = P + (long)n * i;
+                for (int l = 0; l < n; ++l) s += Pi[l] * wc[l];
                 reach = mx(reach, fabs(s));
                 value += js[i] * s;
             }

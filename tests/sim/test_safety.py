@@ -26,8 +26,8 @@ TOL = 1e-3
 REDUCED = {"lever": (6, 5), "dual": (5, 5), "pr2": (5, 5), "delta": (4, 5)}
 TASKS = ["lever", "dual", "pr2", "delta"] if FULL else list(REDUCED)
 # Modes whose hard rows the controllers cannot keep yet: none exempt. With the full protocol
-# (REACTDSL_FULL_SAFETY=1) lever and delta pass; dual and pr2 do not yet (docs/results.md:
-# dual 2 of 50 episodes below the margin, pr2 9 of 50 with a grasp given way).
+# (REACTDSL_FULL_SAFETY=1) lever, delta and dual pass; pr2 does not yet (docs/results.md:
+# 2 of 50 episodes overshoot the camera's pointing cone by up to 2.4e-3).
 HARD_ROWS_EXEMPT: dict[str, set[int]] = {}
 
 
