@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiler import CompiledTask
-from .barrier import BRAKING_FRACTION, BrakingBarrier, braking_barrier
+from .barrier import BRAKING_FRACTION, CAPACITY_RESERVE, BrakingBarrier, braking_barrier
 from .capacity import NullSpace
 from .collision import CollisionRows
 from .drift_observer import DriftObserver
@@ -61,6 +61,10 @@ from .qp.select import make_solver
 from .rows import ModeRows
 from .targets import ConfigTarget, ModeTarget, Target
 
+GOVERNOR_HORIZON = 0.5
+"""T (s): an inequality row gets governor rows while e < f̈₀ T² (``Controller._governor``)."""
+GOVERNOR_STEP = 1e-4
+"""h (s) of the forward difference J̇ ≈ (J(q + h q̇, t + h) − J(q, t)) / h."""
 _EMPTY = np.zeros(0)
 _EMPTY.flags.writeable = False
 
@@ -191,24 +195,51 @@ class Controller:
         return np.concatenate((jac, big_g)), np.concatenate((b, bv))
 
     def _hard_rows(self, mode: int, q: np.ndarray, qd: np.ndarray, t: float
-                   ) -> tuple[np.ndarray, np.ndarray]:
+                   ) -> tuple[np.ndarray, np.ndarray, tuple | None]:
         """``_rows`` of the current mode σ, with its position-level inequalities f ≤ 0 held
         by the braking barrier (``barrier.braking_barrier`` on e = −f, design deceleration
         β × the row's capacity over the constrained motion): ``J q̈ ≤ −r(−f, −ḟ) − f̈₀``,
         the damped row ``−Kp f − Kd ḟ − f̈₀`` near and beyond the boundary, a bound on the
         approach speed farther inside (a pointing cone approached fast overshot by 0.06 rad
-        with the damped row). Sets ``null_space`` from σ's equality rows."""
+        with the damped row). Sets ``null_space`` from σ's equality rows. The third item:
+        the governor rows of those inequalities (``_governor``), or None."""
         f, jac, fd, fdd0, g, big_g, gd0 = self.evaluate(mode, q, qd, t)
         rows = np.concatenate((jac, big_g))
         rhs = np.concatenate((-self.kp * f.ravel() - self.kd * fd.ravel() - fdd0.ravel(),
                               -g.ravel() / self.tau - gd0.ravel()))
         self.null_space.update(rows[self._eq_rows[mode]], key=mode)
         ineq = self._pos_ineq[mode]
+        governor = None
         if len(ineq):
-            a = np.maximum(BRAKING_FRACTION * self.null_space.capacity(rows[ineq]), 1e-3)
-            r = braking_barrier(-f.ravel()[ineq], -fd.ravel()[ineq], a, self.tau)
-            rhs[ineq] = -r - fdd0.ravel()[ineq]
-        return rows, rhs
+            cap = self.null_space.capacity(rows[ineq])
+            a = np.maximum(BRAKING_FRACTION * cap, 1e-3)
+            e, drift = -f.ravel()[ineq], fdd0.ravel()[ineq]
+            r = braking_barrier(e, -fd.ravel()[ineq], a, self.tau)
+            rhs[ineq] = -r - drift
+            hot = (drift > BRAKING_FRACTION * cap) & (e < drift * GOVERNOR_HORIZON**2)
+            if hot.any():
+                idx = ineq[hot]
+                governor = self._governor(mode, q, qd, t, idx, rows[idx], drift[hot],
+                                          BRAKING_FRACTION * cap[hot])
+        return rows, rhs, governor
+
+    def _governor(self, mode: int, q: np.ndarray, qd: np.ndarray, t: float, idx: np.ndarray,
+                  jac: np.ndarray, drift: np.ndarray, allowed: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """Rows that slow down the motion feeding an inequality row's velocity-product term.
+
+        For f ≤ 0 the term f̈₀ = q̇ᵀ M q̇ (M the Hessian of f) is the part of f̈ that no q̈
+        changes; where it exceeds the share β c of the row's capacity that the barrier leaves
+        for it, the row crosses its boundary whatever the QP does (measured on pr2: the camera
+        cone 1.8e-3 inside, f̈₀ = 1.14 against a capacity of 0.83). Since
+        d f̈₀/dt = 2 J̇ q̈ + O(|q̇|³) with J̇ = q̇ᵀM, the rows ``2 J̇ q̈ ≤ −(f̈₀ − β c)/τ`` drive
+        f̈₀ back under β c at the rate of the controller's dynamics. J̇ by a forward
+        difference along the motion, ``(J(q + h q̇, t + h) − J(q, t)) / h``. They are made for
+        rows within the distance the drift covers in ``GOVERNOR_HORIZON`` (e < f̈₀ T²)."""
+        h = GOVERNOR_STEP
+        jac2 = self.evaluate(mode, q + h * qd, qd, t + h)[1][idx]
+        g = 2.0 * (jac2 - jac) / h
+        return g, -(drift - allowed) / self.tau
 
     def _plan(self, mode: int, target: Target) -> _Plan:
         """The cached ``_Plan`` of mode σ with this kind of target."""
@@ -298,12 +329,19 @@ class Controller:
         n = self.nq
         qm, qdm, tm = self._midpoint(q, qd, t)
         plan = self._plan(mode, target)
-        rows, rhs = self._hard_rows(mode, qm, qdm, tm)
+        rows, rhs, governor = self._hard_rows(mode, qm, qdm, tm)
         ns = self.null_space
         lb, ub = self.bounds.box(q, qd, self.tau,
                                  ns.coordinate_capacity() if ns.coupled else None)
         a_rows, a_rhs = rows[plan.eq], rhs[plan.eq]
         c_rows, c_rhs = rows[plan.ineq], rhs[plan.ineq]
+        if governor is not None:
+            g_rows, g_rhs = governor
+            # never ask a reduction the box cannot give: at most what it allows, as collision
+            # rows do
+            low = np.minimum(g_rows * lb, g_rows * ub).sum(axis=1)
+            g_rhs = np.maximum(g_rhs, low + CAPACITY_RESERVE * np.abs(low))
+            c_rows, c_rhs = np.concatenate((c_rows, g_rows)), np.concatenate((c_rhs, g_rhs))
         min_d, coll = np.inf, 0
         coll_rows, coll_rhs = self._no_rows, _EMPTY
         if self.collisions is not None:
@@ -341,7 +379,7 @@ class Controller:
         h = plan.hessian
         if h is None:
             h = self._hessian(m_rows, k)
-        mh = len(plan.ineq)
+        mh = len(c_rows)
         if k:
             width = n + k
             c_all = np.zeros((mh + coll + k, width))
