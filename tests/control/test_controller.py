@@ -77,3 +77,25 @@ def test_daqp_agrees_with_polished_piqp_along_a_run(lever_compiled) -> None:
         sim.step(target)
     assert compared > 300
     assert worst < 1e-6
+
+
+def test_governor_rows_are_the_growth_of_the_velocity_product_term(lever_compiled) -> None:
+    # d f̈₀/dt = 2 J̇ q̈ + O(|q̇|³): the governor's row g must give the change of f̈₀ when q̇
+    # moves along v, (f̈₀(q̇ + εv) − f̈₀(q̇)) / ε → 2 J̇ v
+    c = lever_compiled
+    ctl = Controller(c, collisions=False)
+    grasp = next(m.index for m in c.graph.modes if m.held())
+    ineq = ctl._pos_ineq[grasp]
+    assert len(ineq)
+    rng = np.random.default_rng(4)
+    q, qd = _start(c)
+    q = q + rng.normal(0.0, 0.2, len(q))
+    qd = rng.normal(0.0, 0.5, len(q))
+    v = rng.normal(0.0, 1.0, len(q))
+    f, jac, fd, fdd0 = (np.array(x) for x in ctl.evaluate(grasp, q, qd, 0.0)[:4])
+    g, rhs = ctl._governor(grasp, q, qd, 0.0, ineq, jac[ineq], fdd0.ravel()[ineq],
+                           np.zeros(len(ineq)))
+    eps = 1e-6
+    up = np.array(ctl.evaluate(grasp, q, qd + eps * v, 0.0)[3]).ravel()[ineq]
+    np.testing.assert_allclose(g @ v, (up - fdd0.ravel()[ineq]) / eps, rtol=1e-3, atol=1e-3)
+    np.testing.assert_allclose(rhs, -fdd0.ravel()[ineq] / ctl.tau)
