@@ -109,3 +109,21 @@ def test_delta_three_boxes_onto_the_belt(compiled) -> None:
     assert sim.state.mode in c.graph.goal
     assert sim.state.t < 40.0
     assert sim.events.clipped == 0
+
+
+def test_pr2_opens_the_door(compiled) -> None:
+    """The first two steps of pr2 (grasp the door handle, swing it open) by mode switches.
+    The rest is not scripted yet: a collision-free lever grasp exists (33 mm clear), but a
+    straight configuration target to it stalls against the cabinet (docs/results.md)."""
+    c = compiled("pr2")
+    labels = {m.label: m.index for m in c.graph.modes}
+    grasp = labels["door=door_grasp, lever=closed, valve=closed"]
+    opened = labels["door=open, lever=closed, valve=closed"]
+    sim = _sim(c)
+    for mode in (grasp, opened):
+        _to_mode(sim, mode, 10.0)
+        assert sim.state.mode == mode, (c.graph.modes[mode].label, sim.state.t)
+    assert sim.events.clipped == 0 and sim.events.relaxed == 0
+    assert sim.state.t < 8.0
+    door = c.world.index("door")
+    assert sim.state.q[door] < -1.0               # swung open (closed at 0)
