@@ -21,6 +21,10 @@ active inside ``activation_distance`` and, beyond it, while they could not stop 
 step's box can give the row alone, ĉ_k = Σ max(J_d lb, J_d ub) + drift, is lowered to
 0.95 ĉ_k (brake as hard as possible rather than fail).
 
+Where an inequality row's velocity-product term f̈₀ outgrows what the barrier leaves for it,
+governor rows ``2 J̇ q̈ ≤ −(f̈₀ − (1 − β) c)/τ`` slow down the motion that feeds it
+(``_governor``).
+
 In a mode with equality rows (a grasp, a closed chain) the braking capacities of the
 collision rows, of σ's position-level inequality rows (also held by the braking barrier) and
 of the joint-limit barriers are taken over the constrained motion (``capacity.py``), not
@@ -216,11 +220,12 @@ class Controller:
             e, drift = -f.ravel()[ineq], fdd0.ravel()[ineq]
             r = braking_barrier(e, -fd.ravel()[ineq], a, self.tau)
             rhs[ineq] = -r - drift
-            hot = (drift > BRAKING_FRACTION * cap) & (e < drift * GOVERNOR_HORIZON**2)
+            left = (1.0 - BRAKING_FRACTION) * cap           # what the design leaves for f̈₀
+            hot = (drift > left) & (e < drift * GOVERNOR_HORIZON**2)
             if hot.any():
                 idx = ineq[hot]
                 governor = self._governor(mode, q, qd, t, idx, rows[idx], drift[hot],
-                                          BRAKING_FRACTION * cap[hot])
+                                          left[hot])
         return rows, rhs, governor
 
     def _governor(self, mode: int, q: np.ndarray, qd: np.ndarray, t: float, idx: np.ndarray,
@@ -229,11 +234,12 @@ class Controller:
         """Rows that slow down the motion feeding an inequality row's velocity-product term.
 
         For f ≤ 0 the term f̈₀ = q̇ᵀ M q̇ (M the Hessian of f) is the part of f̈ that no q̈
-        changes; where it exceeds the share β c of the row's capacity that the barrier leaves
-        for it, the row crosses its boundary whatever the QP does (measured on pr2: the camera
-        cone 1.8e-3 inside, f̈₀ = 1.14 against a capacity of 0.83). Since
-        d f̈₀/dt = 2 J̇ q̈ + O(|q̇|³) with J̇ = q̇ᵀM, the rows ``2 J̇ q̈ ≤ −(f̈₀ − β c)/τ`` drive
-        f̈₀ back under β c at the rate of the controller's dynamics. J̇ by a forward
+        changes; where it exceeds the share (1 − β) c of the row's capacity c that the
+        barrier's design β c leaves for it, the row crosses its boundary whatever the QP does
+        (measured on pr2: the camera cone 1.8e-3 inside, f̈₀ = 1.14 against a capacity of
+        0.83). Since d f̈₀/dt = 2 J̇ q̈ + O(|q̇|³) with J̇ = q̇ᵀM, the rows
+        ``2 J̇ q̈ ≤ −(f̈₀ − (1 − β) c)/τ`` drive f̈₀ back under (1 − β) c at the rate of the
+        controller's dynamics (clipped in ``_step`` to what the box allows). J̇ by a forward
         difference along the motion, ``(J(q + h q̇, t + h) − J(q, t)) / h``. They are made for
         rows within the distance the drift covers in ``GOVERNOR_HORIZON`` (e < f̈₀ T²)."""
         h = GOVERNOR_STEP
