@@ -63,8 +63,8 @@ robots:
       # Joints are slowed to 1.5 rad/s from the URDF's 2.1-3.6 (as the dual task's Pandas):
       # the grasp and pointing rows have velocity-product terms (~|q̇|²) that at full URDF
       # speed exceeded what the joints can brake through a grasp. Measured on the safety
-      # protocol's failing episodes: 5 of 5 broke a grasp (up to 0.07) at URDF speeds, 0 of 5
-      # at 1.5 rad/s. The torso keeps the URDF's 0.013 m/s (as on the real robot), with its
+      # protocol's failing episodes: 5 of 5 failed at URDF speeds (worst 0.058, grasps given
+      # way); at 1.5 rad/s no grasp gave way (one camera-cone overshoot of 1.4e-3 was left). The torso keeps the URDF's 0.013 m/s (as on the real robot), with its
       # acceleration bound lowered to match; the head (URDF: 6 and 5 rad/s) is slowed to
       # 1 rad/s: the camera's pointing cone alone overshot at 1.4 rad/s of head pan.
       limits: {acceleration: 4.0, velocity: 1.5}

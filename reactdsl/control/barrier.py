@@ -95,9 +95,12 @@ class BrakingBarrier:
 
     def active(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray) -> np.ndarray:
         """Which rows are active: inside the zone, or could brake into it."""
-        e = d - self.margin
+        return self._active(d, dd, self.design(jd))
+
+    def _active(self, d: np.ndarray, dd: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``active`` with the design decelerations a_k given."""
         v = np.maximum(-dd, 0.0)
-        return e < self.zone + v * (v / (2.0 * self.design(jd)) + SPEED_HORIZON)
+        return d - self.margin < self.zone + v * (v / (2.0 * a) + SPEED_HORIZON)
 
     def required(self, d: np.ndarray, jd: np.ndarray, dd: np.ndarray) -> np.ndarray:
         """r_k (m/s²): the rows ask d̈ ≥ r_k."""
@@ -108,8 +111,7 @@ class BrakingBarrier:
         """``(active(d, jd, dd), design(jd))`` from one product |J_d| a (the controller
         needs both; the numbers are those of the two methods)."""
         a = self.design(jd)
-        v = np.maximum(-dd, 0.0)
-        return d - self.margin < self.zone + v * (v / (2.0 * a) + SPEED_HORIZON), a
+        return self._active(d, dd, a), a
 
     def required_design(self, d: np.ndarray, dd: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``required`` with the design decelerations a_k given (a_k ≥ MIN_BRAKING > 0 and
@@ -129,8 +131,7 @@ class BrakingBarrier:
                 keep, a = self.active_design(d, jd, dd)
             else:
                 a = np.maximum(self.fraction * capacity, MIN_BRAKING)
-                v = np.maximum(-dd, 0.0)
-                keep = d - self.margin < self.zone + v * (v / (2.0 * a) + SPEED_HORIZON)
+                keep = self._active(d, dd, a)
             if keep.all():
                 return None, a
             idx = np.flatnonzero(keep)

@@ -60,13 +60,17 @@ class NullSpace:
         """Recompute P on the next ``update`` (the state jumped)."""
         self._key = None
 
-    def update(self, a_rows: np.ndarray, key: object = None) -> None:
-        """Set P from the equality rows A (m × n) of this step; with a ``key`` (the mode),
+    def update(self, a_rows: np.ndarray, key: object = None,
+               select: np.ndarray | None = None) -> None:
+        """Set P from the equality rows A (m × n) of this step (``a_rows[select]`` when
+        ``select`` is given, taken only when P is recomputed); with a ``key`` (the mode),
         only when the key changes or P is ``REFRESH`` updates old."""
         if key is not None and key == self._key and self._age < REFRESH:
             self._age += 1
             return
         self._key, self._age, self._coords = key, 1, None
+        if select is not None:
+            a_rows = a_rows[select]
         if not len(a_rows):
             self.projector = None
             return

@@ -211,7 +211,7 @@ class Controller:
         rows = np.concatenate((jac, big_g))
         rhs = np.concatenate((-self.kp * f.ravel() - self.kd * fd.ravel() - fdd0.ravel(),
                               -g.ravel() / self.tau - gd0.ravel()))
-        self.null_space.update(rows[self._eq_rows[mode]], key=mode)
+        self.null_space.update(rows, key=mode, select=self._eq_rows[mode])
         ineq = self._pos_ineq[mode]
         governor = None
         if len(ineq):
@@ -284,7 +284,7 @@ class Controller:
             m_rows = self._robot_rows if target < 0 else np.zeros((0, n))
             hessian = self._hessian(m_rows, k)
             hessian.flags.writeable = False
-        return _Plan(eq=np.flatnonzero(eq), ineq=np.flatnonzero(~eq), target=t_mode,
+        return _Plan(eq=self._eq_rows[mode], ineq=np.flatnonzero(~eq), target=t_mode,
                      t_eq=t_eq, t_ineq=t_in, k=k, hessian=hessian,
                      neg_eye=-np.eye(k), config=target < 0)
 

@@ -11,7 +11,8 @@ loop: a step that differs cannot move the later states).
 The committed data were first recorded with the controller of commit e2a31b3, before the
 speed-up of issue #4 item 7, which matched them to ≤ 1e-11; they were re-recorded with commit
 e05bb93, whose results differ on purpose (braking capacities over the constrained motion,
-the braking barrier on hard inequality rows, the new fallback tiers). Run it only to
+the braking barrier on hard inequality rows, the new fallback tiers), and again with 0122665
+(boxes rounded in the controller's model). Run it only to
 re-record after an intended change of the controller's results:
 
     .venv/bin/python tests/control/data/make_controller_reference.py
