@@ -137,6 +137,6 @@ class NullSpace:
             if lib is None:
                 k = self._native = False
             else:
-                self._work = np.zeros(5 * len(self.accel))
+                self._work = np.zeros(8 * len(self.accel))
                 k = self._native = (lib, native.address(self.accel), native.address(self._work))
         return k or None

@@ -60,6 +60,7 @@ from .collision import CollisionRows
 from .drift_observer import DriftObserver
 from .fallback import Fallback
 from .limits import AccelerationBounds
+from .native_core import NativeCore, NativeUnavailable
 from .qp.problem import QP
 from .qp.select import make_solver
 from .rows import ModeRows
@@ -157,6 +158,31 @@ class Controller:
         self._pos_ineq = [np.flatnonzero(~lay.equality) for lay in self.rows.position]
         self._eq_rows = [np.flatnonzero(np.concatenate((p.equality, v.equality)))
                          for p, v in zip(self.rows.position, self.rows.velocity, strict=True)]
+        self._native: NativeCore | None | bool = None   # False: unavailable here
+        self.native_unavailable = ""
+
+    def native_core(self) -> NativeCore | None:
+        """The C core of this controller (``native_core.NativeCore``, built on first use), or
+        None where it is unavailable (``REACTDSL_NATIVE=0``, no library, an unsupported
+        task: the reason is ``native_unavailable``)."""
+        core = self._native
+        if core is None:
+            try:
+                core = self._native = NativeCore(self)
+            except NativeUnavailable as exc:
+                self.native_unavailable = str(exc)
+                core = self._native = False
+        return core or None
+
+    def use_collisions(self, collisions: CollisionRows | None) -> None:
+        """Replace the collision rows (a changed world: ``sim.obstacles.add_to_controller``).
+        Pair ids change, so everything carried from step to step starts afresh, and the
+        native core is rebuilt on its next use."""
+        self.collisions = collisions
+        if self._native:
+            self._native.close()
+        self._native = None
+        self.reset()
 
     def reset(self) -> None:
         """Forget everything carried from one step to the next (the state jumped: a new
@@ -171,6 +197,8 @@ class Controller:
         self.fallback.reset()
         if self.collisions is not None:
             self.collisions.forget_warm_starts()
+        if self._native:
+            self._native.reset()
 
     # ---- evaluation ----------------------------------------------------------------------
     def evaluate(self, mode: int, q: np.ndarray, qd: np.ndarray, t: float):

@@ -115,17 +115,9 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
         target = self.actions.target(int(action))
         braked0, clipped0, switches0 = sim.events.braked, sim.events.clipped, \
             len(sim.events.switches)
-        min_d = np.inf
-        reached = self.goal.reached(sim.state)
-        for _ in range(self.steps_per_decision):
-            if reached:
-                break
-            res = sim.step(target)
-            min_d = min(min_d, res.min_distance)
-            if self.recorder is not None:
-                st = sim.state
-                self.recorder.append((st.t, st.q.copy(), st.qd.copy(), st.mode))
-            reached = self.goal.reached(sim.state)
+        adv = sim.advance(target, self.steps_per_decision, goal=self.goal,
+                          record=self.recorder)
+        reached, min_d = adv.reached, adv.min_distance
         truncated = not reached and sim.state.t >= self.horizon - 1e-9
         info = self._info(sim.events.braked - braked0, sim.events.clipped - clipped0,
                           len(sim.events.switches) - switches0, min_d)

@@ -70,5 +70,4 @@ def collision_rows(world: World, graph: ModeGraph, *, link_shapes: str = "capsul
 def add_to_controller(controller: Controller, world: World) -> None:
     """Replace the controller's collision rows by those of ``world`` (pair ids change, so the
     drift observer and the midpoint memory start afresh)."""
-    controller.collisions = collision_rows(world, controller.compiled.graph)
-    controller.reset()
+    controller.use_collisions(collision_rows(world, controller.compiled.graph))

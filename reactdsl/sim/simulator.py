@@ -8,6 +8,11 @@ mode target, after each step the tracked mode switches to the target once its co
 hold (``tracking.holds``), or if the target mode is not a neighbour of the current one in
 the graph, never (a jump is not a physical event).
 
+Where the controller's native core is available (``control/native_core.py``, the default)
+the steps run in C, one call per decision (``advance``; ``step`` is one step of it), with the
+same integration, tracking and counters; the Python controller runs otherwise
+(``REACTDSL_NATIVE=0``, or ``native=False``).
+
 Disturbances: ``drop(object, placement)`` puts an object back to a rest state and switches
 the tracked mode accordingly (a part slips out of the gripper); ``set_state`` sets q, q̇ or
 t directly; ``add_obstacle`` makes an obstacle appear (``obstacles.py``): from the next step
@@ -17,14 +22,34 @@ on, every controller keeps clear of it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
 from ..compiler import CompiledTask
 from ..control.controller import Controller, StepResult
+from ..control.native_core import STATUS, NativeCore
 from ..control.targets import ModeTarget, Target
 from .state import State
 from .tracking import holds
+
+
+class GoalTest(Protocol):
+    """The task's goal set (``env.goal.GoalSet``): its goal modes and the test of a state."""
+
+    modes: frozenset[int]
+
+    def reached(self, state: State) -> bool: ...
+
+
+@dataclass
+class Advance:
+    """What ``Simulator.advance`` did: steps run, whether the goal holds at the end, the
+    smallest collision distance the controller saw (m, inf when no pair was active)."""
+
+    steps: int
+    reached: bool
+    min_distance: float
 
 
 @dataclass
@@ -39,8 +64,10 @@ class Events:
 
 
 class Simulator:
-    def __init__(self, compiled: CompiledTask, controller: Controller, state: State):
+    def __init__(self, compiled: CompiledTask, controller: Controller, state: State, *,
+                 native: bool = True):
         self.compiled = compiled
+        self.use_native = native
         self.controller = controller
         self.state = state
         self.dt = 1.0 / compiled.task.controller.rate_hz
@@ -65,8 +92,82 @@ class Simulator:
         rows = self.controller.rows
         return holds(out, rows.position[mode].equality, rows.velocity[mode].equality, self.tol)
 
+    @property
+    def native(self) -> NativeCore | None:
+        """The controller's native core when this simulator uses it (else None)."""
+        return self.controller.native_core() if self.use_native else None
+
     def step(self, target: Target) -> StepResult:
         """One control step towards ``target``."""
+        core = self.native
+        if core is not None:
+            mode = self.state.mode
+            ev = core.simulate(self.state, target, 1)
+            self._count(ev, mode)
+            self.last = StepResult(core.last_qdd(), STATUS[ev.status], "native",
+                                   ev.hard_rows, ev.target_rows, ev.collision_rows,
+                                   ev.last_min_distance)
+            return self.last
+        return self._step_python(target)
+
+    def _count(self, ev, mode: int) -> None:
+        e = self.events
+        e.steps += ev.steps
+        e.braked += ev.braked
+        e.relaxed += ev.relaxed
+        e.clipped += ev.clipped
+        if ev.switched:
+            e.switches.append((self.state.t, mode, self.state.mode))
+
+    def advance(self, target: Target, steps: int, goal: GoalTest | None = None,
+                record: list | None = None) -> Advance:
+        """Up to ``steps`` control steps of ``target``, stopping early once ``goal`` holds
+        (checked before the first step and after each, as ``TaskEnv.step`` counts a
+        decision); ``record`` gets (t, q, q̇, mode) after every step. Native: one C call
+        per stretch between mode switches; Python: ``step`` in a loop."""
+        core = self.native
+        s = self.state
+        if core is None:
+            min_d = np.inf
+            reached = goal is not None and goal.reached(s)
+            done = 0
+            while done < steps and not reached:
+                res = self._step_python(target)
+                done += 1
+                min_d = min(min_d, res.min_distance)
+                if record is not None:
+                    record.append((s.t, s.q.copy(), s.qd.copy(), s.mode))
+                reached = goal is not None and goal.reached(s)
+            return Advance(done, reached, min_d)
+        done, min_d, reached = 0, np.inf, False
+        n = len(s.q)
+        while True:
+            check = goal is not None and s.mode in goal.modes
+            left = steps - done
+            buf = np.empty((left, 2 + 2 * n)) if record is not None and left else None
+            mode = s.mode
+            ev = core.simulate(s, target, left, check_goal=check, record=buf)
+            self._count(ev, mode)
+            if buf is not None:
+                for row in buf[:ev.steps]:
+                    record.append((float(row[0]), row[2:2 + n].copy(), row[2 + n:].copy(),
+                                   int(row[1])))
+            done += ev.steps
+            min_d = min(min_d, ev.min_distance)
+            if ev.steps:
+                self.last = StepResult(core.last_qdd(), STATUS[ev.status], "native",
+                                       ev.hard_rows, ev.target_rows, ev.collision_rows,
+                                       ev.last_min_distance)
+            reached = bool(ev.reached)
+            if reached or not ev.switched:
+                break
+            if done >= steps:
+                reached = goal is not None and goal.reached(s)
+                break
+        return Advance(done, reached, min_d)
+
+    def _step_python(self, target: Target) -> StepResult:
+        """One control step with the Python controller."""
         s = self.state
         res = self.controller.step(s.mode, target, s.q, s.qd, s.t)
         qdd = res.qdd if np.all(np.isfinite(res.qdd)) else np.zeros_like(s.qd)
@@ -86,8 +187,7 @@ class Simulator:
 
     def run(self, target: Target, duration: float) -> State:
         """Run ``target`` for ``duration`` seconds (rounded to whole steps)."""
-        for _ in range(max(1, round(duration / self.dt))):
-            self.step(target)
+        self.advance(target, max(1, round(duration / self.dt)))
         return self.state
 
     def drop(self, obj: str, placement: str, q_object: np.ndarray | None = None) -> None:

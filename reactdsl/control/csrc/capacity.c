@@ -1,0 +1,57 @@
+/* Braking capacity over the constrained motion (capacity.py, NullSpace.capacity). */
+#include "rd.h"
+
+/* rows: K x n, accel: n, P: n x n (symmetric), work: 8n. For each row j, with
+   js = j o a: free = sum |js_i|; best = max over w in {sign(js), sign(P js), P js} of
+   js . y / max|y|, y = P w (skipped when max|y| <= 1e-12); out = best if best >
+   fixed_tol * free, else free.
+
+   The products with P are taken column by column (y += P[:, l] w_l, P symmetric: row l),
+   which sums each y_i in the same order as the row-times-vector form (so the same bits)
+   while the inner loop runs over contiguous memory; the three candidates share one pass. */
+void rd_capacity(int K, int n, const double *rows, const double *accel, const double *P,
+                 double fixed_tol, double *work, double *out) {
+    double *js = work, *pj = work + n, *w = work + 2 * n;   /* w: 3 candidates x n */
+    double *y = work + 5 * n;                                /* y: 3 products x n */
+    for (int k = 0; k < K; ++k) {
+        const double *row = rows + (long)n * k;
+        double free = 0.0;
+        for (int i = 0; i < n; ++i) {
+            js[i] = row[i] * accel[i];
+            free += fabs(row[i]) * accel[i];
+            pj[i] = 0.0;
+        }
+        for (int l = 0; l < n; ++l) {
+            const double *Pl = P + (long)n * l;
+            double x = js[l];
+            for (int i = 0; i < n; ++i) pj[i] += Pl[i] * x;
+        }
+        for (int l = 0; l < n; ++l) {
+            w[l] = js[l] > 0 ? 1.0 : (js[l] < 0 ? -1.0 : 0.0);
+            w[n + l] = pj[l] > 0 ? 1.0 : (pj[l] < 0 ? -1.0 : 0.0);
+            w[2 * n + l] = pj[l];
+        }
+        for (int i = 0; i < 3 * n; ++i) y[i] = 0.0;
+        for (int l = 0; l < n; ++l) {
+            const double *Pl = P + (long)n * l;
+            double w0 = w[l], w1 = w[n + l], w2 = w[2 * n + l];
+            double *y0 = y, *y1 = y + n, *y2 = y + 2 * n;
+            for (int i = 0; i < n; ++i) {
+                y0[i] += Pl[i] * w0;
+                y1[i] += Pl[i] * w1;
+                y2[i] += Pl[i] * w2;
+            }
+        }
+        double best = 0.0;
+        for (int c = 0; c < 3; ++c) {
+            const double *yc = y + (long)n * c;
+            double reach = 0.0, value = 0.0;
+            for (int i = 0; i < n; ++i) {
+                reach = rd_mx(reach, fabs(yc[i]));
+                value += js[i] * yc[i];
+            }
+            if (reach > 1e-12) best = rd_mx(best, value / reach);
+        }
+        out[k] = best > fixed_tol * free ? best : free;
+    }
+}

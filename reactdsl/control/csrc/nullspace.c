@@ -1,0 +1,69 @@
+/* The projector onto the null space of a mode's scaled equality rows (capacity.py,
+   NullSpace.update): P = I - V_r V_r', V_r the right singular vectors of As = A diag(a)
+   whose singular values exceed rank_tol * s_max.
+
+   One-sided Jacobi (Hestenes) on the rows of As: plane rotations of row pairs until all
+   rows are mutually orthogonal; the row norms are then the singular values and the
+   normalised rows the right singular vectors (the same subspace numpy's SVD gives, to
+   rounding, whenever the rank decision is not within rounding of rank_tol). */
+#include "core.h"
+
+#define SWEEPS 60
+
+/* A: m x n row-major; work: m x n. Returns the rank kept. */
+int rd_projector(int m, int n, const double *A, const double *accel, double rank_tol,
+                 double *work, double *P) {
+    double *U = work;
+    for (int i = 0; i < m; ++i)
+        for (int j = 0; j < n; ++j) U[(long)n * i + j] = A[(long)n * i + j] * accel[j];
+    for (int sweep = 0; sweep < SWEEPS; ++sweep) {
+        int rotated = 0;
+        for (int i = 0; i < m - 1; ++i) {
+            double *ri = U + (long)n * i;
+            for (int k = i + 1; k < m; ++k) {
+                double *rk = U + (long)n * k;
+                double alpha = 0.0, beta = 0.0, gamma = 0.0;
+                for (int j = 0; j < n; ++j) {
+                    alpha += ri[j] * ri[j];
+                    beta += rk[j] * rk[j];
+                    gamma += ri[j] * rk[j];
+                }
+                if (gamma == 0.0 || fabs(gamma) <= 1e-15 * sqrt(alpha * beta)) continue;
+                double zeta = (beta - alpha) / (2.0 * gamma);
+                double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                double c = 1.0 / sqrt(1.0 + t * t), s = c * t;
+                for (int j = 0; j < n; ++j) {
+                    double x = ri[j], y = rk[j];
+                    ri[j] = c * x - s * y;
+                    rk[j] = s * x + c * y;
+                }
+                rotated = 1;
+            }
+        }
+        if (!rotated) break;
+    }
+    double smax = 0.0;
+    for (int i = 0; i < m; ++i) {
+        double s = 0.0;
+        const double *ri = U + (long)n * i;
+        for (int j = 0; j < n; ++j) s += ri[j] * ri[j];
+        s = sqrt(s);
+        smax = rd_mx(smax, s);
+    }
+    for (int i = 0; i < n * n; ++i) P[i] = 0.0;
+    for (int i = 0; i < n; ++i) P[(long)n * i + i] = 1.0;
+    double floor = rank_tol * rd_mx(smax, 1e-300);
+    int rank = 0;
+    for (int i = 0; i < m; ++i) {
+        double *ri = U + (long)n * i;
+        double s = 0.0;
+        for (int j = 0; j < n; ++j) s += ri[j] * ri[j];
+        s = sqrt(s);
+        if (!(s > floor)) continue;
+        ++rank;
+        for (int j = 0; j < n; ++j) ri[j] /= s;
+        for (int a = 0; a < n; ++a)
+            for (int b = 0; b < n; ++b) P[(long)n * a + b] -= ri[a] * ri[b];
+    }
+    return rank;
+}

@@ -1,0 +1,563 @@
+/* One controller step (controller.py, Controller._step), as blocks that each add rows or
+   cost terms to the QP of x = [qdd, eps]:
+
+   hard_rows      controller._hard_rows   J qdd (= or <=) -Kp f - Kd fd - fdd0, the braking
+                                          barrier on position-level inequalities, governor
+   box            limits.py               lb <= qdd <= ub (coupled capacities in a grasp)
+   collision      collision.py, barrier.py  -J_d qdd <= drift - need
+   target         controller._step        least squares / slackened rows of sigma', k_q'
+   cost           controller._hessian     w_a|qdd|^2 + w_0|qdd + qd/tau|^2 + targets
+   fallback       fallback.py             braked, relaxed, clipped tiers
+
+   The numbers follow the Python reference operation for operation where the order of
+   floating-point operations is visible (elementwise work); dot products run left to right
+   (numpy's BLAS may sum in another order: differences in the last bits). */
+#include <stdlib.h>
+
+#include "core.h"
+
+/* ---- rows of a mode ------------------------------------------------------------------ */
+
+/* Row-major [J; G] (rows x nq) and rhs [-Kp f - Kd fd - fdd0; -g/tau - gd0] of mode k at
+   (q, qd, t); J and G come column-major from the generated function. */
+static int mode_rows(rd_core *c, int k, const double *q, const double *qd, double t,
+                     double *rows, double *rhs) {
+    const rd_sigma *m = c->modes + k;
+    rd_fn *f = c->fns + m->fn;
+    if (rd_fn_eval(f, q, qd, t)) return -1;
+    int n = c->s.nq, nf = m->nf, ng = m->ng;
+    const double *F = f->dense[0], *Jc = f->dense[1], *Fd = f->dense[2], *F0 = f->dense[3];
+    const double *G = f->dense[4], *Gc = f->dense[5], *G0 = f->dense[6];
+    for (int i = 0; i < nf; ++i) {
+        for (int j = 0; j < n; ++j) rows[(long)n * i + j] = Jc[(long)nf * j + i];
+        rhs[i] = -c->s.kp * F[i] - c->s.kd * Fd[i] - F0[i];
+    }
+    for (int i = 0; i < ng; ++i) {
+        for (int j = 0; j < n; ++j) rows[(long)n * (nf + i) + j] = Gc[(long)ng * j + i];
+        rhs[nf + i] = -G[i] / c->s.tau - G0[i];
+    }
+    return 0;
+}
+
+/* ---- the null space of the equality rows (capacity.py) -------------------------------- */
+
+static void ns_update(rd_core *c, int mode, const double *rows) {
+    rd_nullspace *ns = &c->ns;
+    int n = c->s.nq;
+    if (ns->valid_key && ns->key == mode && ns->age < c->s.refresh) {
+        ns->age += 1;
+        return;
+    }
+    ns->key = mode;
+    ns->valid_key = 1;
+    ns->age = 1;
+    const rd_sigma *m = c->modes + mode;
+    if (!m->n_eq) {
+        ns->has_p = 0;
+        for (int i = 0; i < n; ++i) ns->coords[i] = c->accel_ns[i];
+        return;
+    }
+    double *a = c->tmp;                  /* the equality rows, gathered */
+    for (int r = 0; r < m->n_eq; ++r)
+        memcpy(a + (long)n * r, rows + (long)n * m->eq_rows[r], sizeof(double) * n);
+    rd_projector(m->n_eq, n, a, c->accel_ns, c->s.rank_tol, ns->work, ns->P);
+    ns->has_p = 1;
+    /* coordinate capacities c(e_i): the rows of the identity */
+    double *eye = c->tmp;
+    memset(eye, 0, sizeof(double) * n * n);
+    for (int i = 0; i < n; ++i) eye[(long)n * i + i] = 1.0;
+    rd_capacity(n, n, eye, c->accel_ns, ns->P, c->s.fixed_tol, ns->work, ns->coords);
+    /* the box's position barriers designed for beta_q min(c, a) (limits.box_coupled) */
+    double tau = c->s.tau;
+    for (int i = 0; i < n; ++i) {
+        double *row = c->box_coupled + 9 * i;
+        double ai = rd_mx(c->s.limit_fraction * rd_mn(ns->coords[i], c->accel[i]), 1e-3);
+        double delta = 0.5 * ai * (tau * tau);
+        row[3] = 2.0 * ai;
+        row[4] = delta;
+        row[5] = sqrt(2.0 * ai * delta);
+        row[6] = ai;
+    }
+}
+
+/* capacities of K rows (NullSpace.capacity): |rows| a without equality rows */
+static void ns_capacity(rd_core *c, int K, const double *rows, double *out) {
+    int n = c->s.nq;
+    if (!c->ns.has_p) {
+        for (int k = 0; k < K; ++k) {
+            double s = 0.0;
+            for (int j = 0; j < n; ++j) s += fabs(rows[(long)n * k + j]) * c->accel_ns[j];
+            out[k] = s;
+        }
+        return;
+    }
+    rd_capacity(K, n, rows, c->accel_ns, c->ns.P, c->s.fixed_tol, c->ns.work, out);
+}
+
+/* ---- hard rows of sigma: damped rows, the braking barrier on position inequalities,
+        governor rows (controller._hard_rows, _governor) --------------------------------- */
+
+static int hard_rows(rd_core *c, int mode, const double *qm, const double *qdm, double tm,
+                     int *n_gov) {
+    const rd_sigma *m = c->modes + mode;
+    int n = c->s.nq;
+    double *rows = c->rows, *rhs = c->rhs;
+    if (mode_rows(c, mode, qm, qdm, tm, rows, rhs)) return -1;
+    rd_fn *f = c->fns + m->fn;
+    const double *F = f->dense[0], *Fd = f->dense[2], *F0 = f->dense[3];
+    ns_update(c, mode, rows);
+    *n_gov = 0;
+    if (!m->n_pin) return 0;
+    int K = m->n_pin;
+    double *prow = c->tmp;
+    for (int r = 0; r < K; ++r)
+        memcpy(prow + (long)n * r, rows + (long)n * m->pin_rows[r], sizeof(double) * n);
+    double *cap = c->cap;
+    ns_capacity(c, K, prow, cap);
+    int hot[64];
+    double hot_drift[64], hot_left[64];
+    int nh = 0;
+    double tau = c->s.tau, beta = c->s.fraction;
+    for (int r = 0; r < K; ++r) {
+        int i = m->pin_rows[r];
+        double a = rd_mx(beta * cap[r], 1e-3);
+        double e = -F[i], ed = -Fd[i], drift = F0[i];
+        double delta = 0.5 * a * (tau * tau);
+        double root = sqrt(2.0 * a * (rd_mx(e, 0.0) + delta));
+        int pos = e >= 0.0;
+        double phi = pos ? root - sqrt(2.0 * a * delta) : e / tau;
+        double dphi = pos ? a / root : 1.0 / tau;
+        double rr = (ed + phi) / -tau - dphi * ed;
+        rhs[i] = -rr - drift;
+        double left = (1.0 - beta) * cap[r];
+        double T = c->s.gov_horizon;
+        if (drift > left && e < drift * (T * T) && nh < 64) {
+            hot[nh] = i;
+            hot_drift[nh] = drift;
+            hot_left[nh] = left;
+            ++nh;
+        }
+    }
+    if (!nh) return 0;
+    /* J at q + h qd, t + h (forward difference along the motion) */
+    double h = c->s.gov_step;
+    double *qh = c->tmp;
+    for (int j = 0; j < n; ++j) qh[j] = qm[j] + h * qdm[j];
+    if (rd_fn_eval(f, qh, qdm, tm + h)) return -1;
+    const double *J2 = f->dense[1];
+    for (int g = 0; g < nh; ++g) {
+        int i = hot[g];
+        for (int j = 0; j < n; ++j)
+            c->gov[(long)n * g + j] =
+                2.0 * (J2[(long)m->nf * j + i] - rows[(long)n * i + j]) / h;
+        c->gov_rhs[g] = -(hot_drift[g] - hot_left[g]) / tau;
+    }
+    *n_gov = nh;
+    return 0;
+}
+
+/* ---- collision rows (collision.py, CollisionRows.rows; barrier.py) -------------------- */
+
+/* oMg of every geometry: joint placement x geometry placement, or the moving frame's
+   pose x the local placement (frames: F x 24 flat motions, moving_obstacle.py). */
+static void place_geometries(rd_core *c, const double *flat) {
+    rd_geometry *g = c->geo;
+    for (int k = 0; k < g->ng; ++k) {
+        const double *A, *B = g->geo_place + 12 * k;
+        double pf[12];
+        if (g->geo_frame[k] >= 0 && flat) {
+            const double *fl = flat + 24 * g->geo_frame[k];
+            memcpy(pf, fl + 3, 9 * sizeof(double));
+            memcpy(pf + 9, fl, 3 * sizeof(double));
+            A = pf;
+            B = g->geo_local + 12 * k;
+        } else {
+            A = c->oMi + 12 * g->geo_joint[k];
+        }
+        double *M = c->oMg + 12 * k;
+        for (int col = 0; col < 3; ++col)
+            for (int r = 0; r < 3; ++r)
+                M[3 * col + r] = A[r] * B[3 * col] + A[3 + r] * B[3 * col + 1]
+                                 + A[6 + r] * B[3 * col + 2];
+        for (int r = 0; r < 3; ++r)
+            M[9 + r] = A[r] * B[9] + A[3 + r] * B[10] + A[6 + r] * B[11] + A[9 + r];
+    }
+}
+
+static void act(const double *M, const double *x, double *y) {
+    for (int r = 0; r < 3; ++r) y[r] = M[r] * x[0] + M[3 + r] * x[1] + M[6 + r] * x[2] + M[9 + r];
+}
+
+/* A normal that is not a unit vector (coal gives none for some shapes): from the witness
+   points, else the bounding-sphere centres, else -z (collision.py, _fix_normals). */
+static void fix_normal(rd_core *c, int pid, double *r) {
+    double nn = rd_dot3(r + 1, r + 1);
+    if (fabs(nn - 1.0) < 1e-6) return;
+    double v[3] = {r[7] - r[4], r[8] - r[5], r[9] - r[6]};
+    if (r[0] < 0) { v[0] = -v[0]; v[1] = -v[1]; v[2] = -v[2]; }
+    if (rd_dot3(v, v) < 1e-18) {
+        rd_geometry *g = c->geo;
+        int a = g->pair_a[pid], b = g->pair_b[pid];
+        double ca[3], cb[3];
+        act(c->oMg + 12 * a, g->geo_center + 3 * a, ca);
+        act(c->oMg + 12 * b, g->geo_center + 3 * b, cb);
+        for (int i = 0; i < 3; ++i) v[i] = cb[i] - ca[i];
+    }
+    if (rd_dot3(v, v) < 1e-18) { v[0] = 0; v[1] = 0; v[2] = -1; }
+    double s = sqrt(rd_dot3(v, v));
+    for (int i = 0; i < 3; ++i) r[1 + i] = v[i] / s;
+}
+
+/* Fills d, jd, dd, drift, pairs of the kept rows and their a_k (c->a_k); returns K. */
+static int collision_rows(rd_core *c, int mode, const double *q, const double *qd, double t,
+                          const double *flat, double *min_d) {
+    const rd_sigma *m = c->modes + mode;
+    const rd_mode *mp = m->coll;
+    rd_geometry *g = c->geo;
+    int n = c->s.nq;
+    (void)t;
+    if (!mp || !mp->P) return 0;
+    rd_kinematics(&g->chain, q, qd, n, c->oMi, c->J, c->dJ, c->V);
+    place_geometries(c, flat);
+    int nm = 0;
+    for (int i = 0; i < m->nm; ++i) {
+        int geo = m->m_geo[i];
+        const double *fl = flat + 24 * g->geo_frame[geo];
+        double *o = c->mcv + 7 * i;
+        act(c->oMg + 12 * geo, g->geo_center + 3 * geo, o);
+        double rel[3] = {o[0] - fl[0], o[1] - fl[1], o[2] - fl[2]}, wr[3];
+        rd_cross(fl + 15, rel, wr);
+        for (int r = 0; r < 3; ++r) o[3 + r] = fl[12 + r] + wr[r];
+        o[6] = sqrt(rd_dot3(fl + 15, fl + 15));
+        c->mslot[i] = m->m_slot[i];
+        ++nm;
+    }
+    int count = rd_broad(mp, &c->world, qd, c->s.activation, c->s.braking_act, c->s.horizon,
+                         nm, c->mslot, c->mcv, c->act, c->speed, c->near);
+    if (!count) return 0;
+    if (rd_distance_compute(g->dist, g->ng, c->active, c->oMg, c->results, 10)) return -1;
+    for (int i = 0; i < count; ++i) {
+        int pid = mp->pair_ids[c->near[i]];
+        fix_normal(c, pid, c->results + 10 * pid);
+    }
+    int K = rd_witness(mp, &c->world, qd, count, c->near, c->act, c->hit, c->d, c->jd, c->dd,
+                       c->drift, c->xa, c->xb, c->nrm);
+    if (K <= 0) return K;
+    /* moving obstacles: their point velocity and acceleration enter d-dot and the drift */
+    if (m->nm) {
+        for (int k = 0; k < K; ++k) {
+            int p = c->hit[k];
+            for (int side = 0; side < 2; ++side) {
+                int geo = side ? mp->geo_b[p] : mp->geo_a[p];
+                int fr = g->geo_frame[geo];
+                if (fr < 0) continue;
+                const double *fl = flat + 24 * fr;
+                const double *x = side ? c->xb + 3 * k : c->xa + 3 * k;
+                double rel[3] = {x[0] - fl[0], x[1] - fl[1], x[2] - fl[2]}, wr[3], ar[3], wwr[3];
+                rd_cross(fl + 15, rel, wr);
+                rd_cross(fl + 21, rel, ar);
+                rd_cross(fl + 15, wr, wwr);
+                double vo[3], ao[3];
+                for (int r = 0; r < 3; ++r) {
+                    vo[r] = fl[12 + r] + wr[r];
+                    ao[r] = fl[18 + r] + ar[r] + wwr[r];
+                }
+                const double *nk = c->nrm + 3 * k;
+                double sv = rd_dot3(nk, vo), sa = rd_dot3(nk, ao);
+                if (side == 0) { c->dd[k] += sv; c->drift[k] += sa; }
+                else { c->dd[k] -= sv; c->drift[k] -= sa; }
+            }
+        }
+    }
+    /* Rows that separate (dd >= 0) beyond the zone are inactive whatever their capacity
+       (rd_select: v = 0): drop them before the capacities, the costly part (O(K n^2)). */
+    int pre = 0;
+    for (int k = 0; k < K; ++k) {
+        if (!(c->d[k] - c->s.margin < c->s.zone) && c->dd[k] >= 0.0) continue;
+        if (pre != k) {
+            c->d[pre] = c->d[k];
+            c->dd[pre] = c->dd[k];
+            c->drift[pre] = c->drift[k];
+            c->hit[pre] = c->hit[k];
+            memcpy(c->jd + (long)n * pre, c->jd + (long)n * k, sizeof(double) * n);
+        }
+        ++pre;
+    }
+    K = pre;
+    if (!K) return 0;
+    /* the barrier's active rows and design decelerations */
+    const double *cap = NULL;
+    if (c->ns.has_p) {
+        ns_capacity(c, K, c->jd, c->cap);
+        cap = c->cap;
+    }
+    int kept = rd_select(K, n, c->d, c->jd, c->dd, c->accel, cap, c->s.margin, c->s.zone,
+                         c->s.fraction, c->s.min_braking, c->s.horizon, c->keep, c->a_k);
+    if (kept < K) {
+        for (int i = 0; i < kept; ++i) {
+            int k = c->keep[i];
+            c->d[i] = c->d[k];
+            c->dd[i] = c->dd[k];
+            c->drift[i] = c->drift[k];
+            c->hit[i] = c->hit[k];
+            memmove(c->jd + (long)n * i, c->jd + (long)n * k, sizeof(double) * n);
+        }
+    }
+    K = kept;
+    if (!K) return 0;
+    double md = c->d[0];
+    for (int k = 1; k < K; ++k) md = rd_mn(md, c->d[k]);
+    *min_d = md;
+    for (int k = 0; k < K; ++k) c->pairs[k] = mp->pair_ids[c->hit[k]];
+    rd_observer_correction(&c->obs, K, c->pairs, c->dd, t, &c->s, c->corr);
+    for (int k = 0; k < K; ++k) c->drift[k] = c->drift[k] + c->corr[k];
+    return K;
+}
+
+/* ---- the braking tiers (fallback.py) ------------------------------------------------ */
+
+/* qdd from the first tier that solves; returns the status (1 braked, 2 relaxed, 3 clipped) */
+static int brake(rd_core *c, const double *qd, int n_eq, const double *a_rows,
+                 const double *a_rhs, int n_soft, const double *soft, const double *soft_rhs,
+                 double *qdd) {
+    int n = c->s.nq, k = n_soft, nx = n + k;
+    rd_qp *qp = &c->brake_qp;
+    for (int tier = 1; tier <= 2; ++tier) {
+        int hard_eq = tier == 1;
+        int me = hard_eq ? n_eq : 0;
+        if (!rd_qp_data(qp, nx, me, k)) return 3;
+        double *H = qp->H, *f = qp->f;
+        memset(H, 0, sizeof(double) * nx * nx);
+        for (int i = 0; i < n; ++i) H[(long)nx * i + i] = 2 * (c->s.w_acc + c->s.w_zero);
+        for (int i = n; i < nx; ++i) H[(long)nx * i + i] = 2 * c->s.brake_weight;
+        for (int i = 0; i < n; ++i) f[i] = 2 * c->s.w_zero * qd[i] / c->s.tau;
+        for (int i = n; i < nx; ++i) f[i] = 0.0;
+        if (!hard_eq) {
+            double w2 = 2 * c->s.equality_weight;
+            for (int a = 0; a < n; ++a) {
+                for (int b = 0; b < n; ++b) {
+                    double s = 0.0;
+                    for (int r = 0; r < n_eq; ++r)
+                        s += a_rows[(long)n * r + a] * a_rows[(long)n * r + b];
+                    H[(long)nx * a + b] += w2 * s;
+                }
+                double s = 0.0;
+                for (int r = 0; r < n_eq; ++r) s += a_rows[(long)n * r + a] * a_rhs[r];
+                f[a] -= w2 * s;
+            }
+        }
+        /* rows: [soft, -I] (k), then the equalities [A, 0] */
+        double *A = qp->A;
+        for (int r = 0; r < k; ++r) {
+            double *row = A + (long)nx * r;
+            memcpy(row, soft + (long)n * r, sizeof(double) * n);
+            for (int i = 0; i < k; ++i) row[n + i] = i == r ? -1.0 : 0.0;
+        }
+        for (int r = 0; r < me; ++r) {
+            double *row = A + (long)nx * (k + r);
+            memcpy(row, a_rows + (long)n * r, sizeof(double) * n);
+            for (int i = 0; i < k; ++i) row[n + i] = 0.0;
+        }
+        for (int i = 0; i < n; ++i) { qp->bu[i] = c->ub[i]; qp->bl[i] = c->lb[i]; }
+        for (int i = n; i < nx; ++i) { qp->bu[i] = INFINITY; qp->bl[i] = 0.0; }
+        for (int r = 0; r < k; ++r) { qp->bu[nx + r] = soft_rhs[r]; qp->bl[nx + r] = -INFINITY; }
+        for (int r = 0; r < me; ++r) {
+            qp->bu[nx + k + r] = a_rhs[r];
+            qp->bl[nx + k + r] = a_rhs[r];
+        }
+        if (rd_qp_solve(qp, nx, me, k, 1)) {
+            memcpy(qdd, qp->x, sizeof(double) * n);
+            return tier;
+        }
+    }
+    for (int i = 0; i < n; ++i) {
+        double v = -qd[i] / c->s.tau;
+        qdd[i] = v < c->lb[i] ? c->lb[i] : (v > c->ub[i] ? c->ub[i] : v);
+    }
+    return 3;
+}
+
+/* ---- the step ----------------------------------------------------------------------- */
+
+/* qdd (c->qdd) for mode sigma and the plan's target at (q, qd, t); flat: the moving frames
+   at t (NULL: none). Returns 0, or -1 when a generated function or coal failed. */
+int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *q,
+                       const double *qd, double t, const double *flat, rd_events *ev) {
+    int n = c->s.nq;
+    const rd_sigma *m = c->modes + mode;
+    /* the midpoint state (controller._midpoint) */
+    double dt = c->s.dt, hh = 0.5 * dt;
+    int jump = !c->has_last || !(0.0 < t - c->last_t && t - c->last_t <= 1.5 * dt);
+    if (jump) rd_nullspace_reset(&c->ns);
+    for (int j = 0; j < n; ++j) {
+        double a = jump ? 0.0 : c->last_qdd[j];
+        c->qm[j] = q[j] + hh * qd[j] + 0.5 * hh * hh * a;
+        c->qdm[j] = qd[j] + hh * a;
+    }
+    double tm = t + hh;
+    int n_gov = 0;
+    if (hard_rows(c, mode, c->qm, c->qdm, tm, &n_gov)) return -1;
+    /* the box (limits.py), with coupled designs in a mode with equality rows */
+    rd_box(n, q, qd, c->ns.has_p ? c->box_coupled : c->box_table, c->s.tau, c->lb, c->ub);
+    /* governor rows: never ask a reduction the box cannot give */
+    for (int gi = 0; gi < n_gov; ++gi) {
+        const double *g = c->gov + (long)n * gi;
+        double low = 0.0;
+        for (int j = 0; j < n; ++j) low += rd_mn(g[j] * c->lb[j], g[j] * c->ub[j]);
+        c->gov_rhs[gi] = rd_mx(c->gov_rhs[gi], low + c->s.reserve * fabs(low));
+    }
+    double min_d = INFINITY;
+    int coll = 0;
+    if (c->geo) {
+        coll = collision_rows(c, mode, q, qd, t, flat, &min_d);
+        if (coll < 0) return -1;
+        if (coll) {
+            const double *limit = NULL;
+            if (c->ns.has_p) {
+                for (int k = 0; k < coll; ++k) c->cap[k] = c->a_k[k] / c->s.fraction;
+                limit = c->cap;
+            }
+            rd_rhs(coll, n, c->d, c->jd, c->dd, c->drift, c->a_k, c->lb, c->ub, limit,
+                   c->s.margin, c->s.tau_c, c->s.tau_c * c->s.tau_c, c->s.reserve,
+                   c->soft_rhs);
+        }
+    }
+    /* the soft target */
+    int k = plan->n_tin, m_count = 0;
+    if (plan->target >= 0) {
+        if (mode_rows(c, plan->target, c->qm, c->qdm, tm, c->trows, c->trhs)) return -1;
+        m_count = plan->n_teq;
+    }
+    int nx = n + k;
+    int n_in = m->n_in + n_gov, me = m->n_eq;
+    int mi = n_in + coll + k;
+    rd_qp *qp = &c->main_qp;
+    if (!rd_qp_data(qp, nx, me, mi)) return -1;
+    double *H = qp->H, *f = qp->f;
+    /* cost (controller._hessian and the gradient of _step) */
+    memset(H, 0, sizeof(double) * nx * nx);
+    for (int j = 0; j < n; ++j) f[j] = 2 * c->s.w_zero * qd[j] / c->s.tau;
+    for (int j = n; j < nx; ++j) f[j] = 0.0;
+    double ws2 = 2 * c->s.w_slack;
+    if (plan->config) {
+        for (int j = 0; j < n; ++j) {
+            double mj = -c->s.kp * (c->qm[j] - plan->q_t[j]) - c->s.kd * c->qdm[j];
+            f[j] = f[j] - ws2 * (mj * c->robot[j]);
+            H[(long)nx * j + j] = ws2 * c->robot[j];
+        }
+        m_count = 0;
+        for (int j = 0; j < n; ++j) m_count += c->robot[j] != 0.0;
+    } else if (plan->n_teq && plan->target >= 0) {
+        for (int a = 0; a < n; ++a) {
+            double s = 0.0;
+            for (int r = 0; r < plan->n_teq; ++r)
+                s += c->trows[(long)n * plan->t_eq[r] + a] * c->trhs[plan->t_eq[r]];
+            f[a] = f[a] - ws2 * s;
+            for (int b = 0; b < n; ++b) {
+                double h = 0.0;
+                for (int r = 0; r < plan->n_teq; ++r)
+                    h += c->trows[(long)n * plan->t_eq[r] + a]
+                         * c->trows[(long)n * plan->t_eq[r] + b];
+                H[(long)nx * a + b] = ws2 * h;
+            }
+        }
+    }
+    for (int j = 0; j < n; ++j) H[(long)nx * j + j] += 2 * (c->s.w_acc + c->s.w_zero);
+    for (int j = n; j < nx; ++j) H[(long)nx * j + j] = ws2;
+    /* inequality rows: sigma's, governor, collision, target with slacks; then equalities */
+    double *A = qp->A;
+    int r = 0;
+    for (int i = 0; i < m->n_in; ++i, ++r) {
+        double *row = A + (long)nx * r;
+        memcpy(row, c->rows + (long)n * m->in_rows[i], sizeof(double) * n);
+        for (int j = n; j < nx; ++j) row[j] = 0.0;
+        qp->bu[nx + r] = c->rhs[m->in_rows[i]];
+    }
+    for (int i = 0; i < n_gov; ++i, ++r) {
+        double *row = A + (long)nx * r;
+        memcpy(row, c->gov + (long)n * i, sizeof(double) * n);
+        for (int j = n; j < nx; ++j) row[j] = 0.0;
+        qp->bu[nx + r] = c->gov_rhs[i];
+    }
+    for (int i = 0; i < coll; ++i, ++r) {
+        double *row = A + (long)nx * r;
+        for (int j = 0; j < n; ++j) row[j] = -c->jd[(long)n * i + j];
+        for (int j = n; j < nx; ++j) row[j] = 0.0;
+        qp->bu[nx + r] = c->soft_rhs[i];
+    }
+    for (int i = 0; i < k; ++i, ++r) {
+        double *row = A + (long)nx * r;
+        memcpy(row, c->trows + (long)n * plan->t_in[i], sizeof(double) * n);
+        for (int j = 0; j < k; ++j) row[n + j] = i == j ? -1.0 : 0.0;
+        qp->bu[nx + r] = c->trhs[plan->t_in[i]];
+    }
+    for (int i = 0; i < mi; ++i) qp->bl[nx + i] = -INFINITY;
+    for (int i = 0; i < me; ++i, ++r) {
+        double *row = A + (long)nx * r;
+        memcpy(row, c->rows + (long)n * m->eq_rows[i], sizeof(double) * n);
+        for (int j = n; j < nx; ++j) row[j] = 0.0;
+        qp->bu[nx + r] = qp->bl[nx + r] = c->rhs[m->eq_rows[i]];
+    }
+    for (int j = 0; j < n; ++j) { qp->bl[j] = c->lb[j]; qp->bu[j] = c->ub[j]; }
+    for (int j = n; j < nx; ++j) { qp->bl[j] = 0.0; qp->bu[j] = INFINITY; }
+    /* H unchanged since the last solve of this workspace: DAQP keeps its factorisation */
+    int h_changed = 1;
+    if (c->last_h_n == nx) {
+        h_changed = 0;
+        for (int i = 0; i < nx * nx; ++i)
+            if (!(H[i] == c->last_h[i])) { h_changed = 1; break; }
+    }
+    int status;
+    if (rd_qp_solve(qp, nx, me, mi, h_changed)) {
+        memcpy(c->qdd, qp->x, sizeof(double) * n);
+        status = 0;
+        ev->qp_iterations += qp->iterations;
+        memcpy(c->last_h, H, sizeof(double) * nx * nx);
+        c->last_h_n = nx;
+    } else {
+        c->last_h_n = -1;             /* the workspace is gone: set up afresh */
+        /* soft rows: collision rows first, then sigma's inequalities and governor rows */
+        int ns_ = coll + n_in;
+        double *soft = c->soft;
+        for (int i = 0; i < coll; ++i) {
+            for (int j = 0; j < n; ++j) soft[(long)n * i + j] = -c->jd[(long)n * i + j];
+            c->u_all[i] = c->soft_rhs[i];
+        }
+        for (int i = 0; i < m->n_in; ++i) {
+            memcpy(soft + (long)n * (coll + i), c->rows + (long)n * m->in_rows[i],
+                   sizeof(double) * n);
+            c->u_all[coll + i] = c->rhs[m->in_rows[i]];
+        }
+        for (int i = 0; i < n_gov; ++i) {
+            memcpy(soft + (long)n * (coll + m->n_in + i), c->gov + (long)n * i,
+                   sizeof(double) * n);
+            c->u_all[coll + m->n_in + i] = c->gov_rhs[i];
+        }
+        double *a_rows = c->a_all, *a_rhs = c->b_all;
+        for (int i = 0; i < me; ++i) {
+            memcpy(a_rows + (long)n * i, c->rows + (long)n * m->eq_rows[i], sizeof(double) * n);
+            a_rhs[i] = c->rhs[m->eq_rows[i]];
+        }
+        status = brake(c, qd, me, a_rows, a_rhs, ns_, soft, c->u_all, c->qdd);
+    }
+    if (coll) {
+        /* the d-double-dot this solution predicts, for the observer */
+        for (int i = 0; i < coll; ++i) {
+            double s = 0.0;
+            for (int j = 0; j < n; ++j) s += c->jd[(long)n * i + j] * c->qdd[j];
+            c->tmp[i] = s + c->drift[i];
+        }
+        rd_observer_predicted(&c->obs, coll, c->pairs, c->tmp);
+    }
+    c->has_last = 1;
+    c->last_t = t;
+    memcpy(c->last_qdd, c->qdd, sizeof(double) * n);
+    ev->status = status;
+    ev->hard_rows = me + n_in + coll;
+    ev->target_rows = m_count + k;
+    ev->collision_rows = coll;
+    ev->last_min_distance = min_d;
+    return 0;
+}
+
+void rd_nullspace_reset(rd_nullspace *ns) { ns->valid_key = 0; }
