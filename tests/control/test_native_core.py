@@ -1,0 +1,214 @@
+"""The native core (``control/native_core.py``, ``csrc/``) against the Python reference.
+
+Tolerances: q̈ to relative 1e-8, as ``test_controller_reference.py`` holds the Python
+controller to its recorded values. The core sums left to right where numpy's BLAS and SIMD
+reductions may not, and its DAQP is compiled here rather than taken from the wheel; the QP
+(accelerations weighted 1e-3 against rows of weight 1) turns such last-bit changes into
+~1e-9 changes of q̈ on some steps. Measured: ≤ 1e-11 on 400–600 steps of every task.
+Whole decisions are compared more loosely (1e-6 in q after 1 s), since the closed loop
+amplifies rounding.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from reactdsl.compiler import compile_task
+from reactdsl.control import native_core
+from reactdsl.control.controller import Controller
+from reactdsl.control.targets import ConfigTarget, ModeTarget
+from reactdsl.graph.checks import nominal_start
+from reactdsl.sim.simulator import Simulator
+from reactdsl.sim.state import State
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+DATA = HERE / "data" / "controller_reference.npz"
+RTOL = 1e-8
+
+pytestmark = pytest.mark.skipif(native_core.library() is None,
+                                reason=f"native core unavailable here: "
+                                       f"{native_core.unavailable_reason()}")
+
+
+@pytest.fixture(scope="module")
+def tasks(tmp_path_factory: pytest.TempPathFactory):
+    out = tmp_path_factory.mktemp("native")
+    return {n: compile_task(ROOT / "tasks" / f"{n}.yaml", out / n)
+            for n in ("lever", "dual", "pr2", "delta")}
+
+
+def _maker():
+    spec = importlib.util.spec_from_file_location("make_controller_reference",
+                                                  HERE / "data" / "make_controller_reference.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("name", ["lever", "dual", "pr2"])
+def test_steps_match_the_recorded_reference(name: str, tasks) -> None:
+    """The recorded reference runs (open loop, as the Python controller's test does)."""
+    ref = np.load(DATA)
+    compiled = tasks[name]
+    targets = _maker().target_list(len(compiled.graph.modes), ref[f"{name}_configs"])
+    ctl = Controller(compiled)
+    core = ctl.native_core()
+    assert core is not None
+    dt = 1.0 / compiled.task.controller.rate_hz
+    order = ("solved", "braked", "clipped", "relaxed")
+    for seg in range(int(ref["segments"])):
+        p = f"{name}_{seg}_"
+        q, qd, t = ref[p + "q0"].copy(), ref[p + "qd0"].copy(), float(ref[p + "t0"])
+        ctl.reset()
+        for k, (mode, code, want, counts) in enumerate(zip(
+                ref[p + "mode"], ref[p + "target"], ref[p + "qdd"], ref[p + "counts"],
+                strict=True)):
+            qdd, ev = core.step(int(mode), targets[int(code)], q, qd, t)
+            got = (ev.hard_rows, ev.target_rows, ev.collision_rows,
+                   order.index(native_core.STATUS[ev.status]))
+            assert got == tuple(int(c) for c in counts), f"{p}{k}: rows/status {got} != {counts}"
+            err = float(np.max(np.abs(qdd - want)))
+            scale = max(1.0, float(np.max(np.abs(want))))
+            assert err <= RTOL * scale, f"{p}{k}: |Δq̈| = {err:.3g} (scale {scale:.3g})"
+            q = q + qd * dt + (0.5 * dt**2) * want
+            qd = qd + want * dt
+            t += dt
+
+
+def _episode(compiled, seconds: int, seed: int):
+    """States and targets of a random-switching run with the Python controller."""
+    rng = np.random.default_rng(seed)
+    targets = [ModeTarget(k) for k in range(len(compiled.graph.modes))]
+    n = compiled.world.nq
+    lo = np.array([c.lower if c.bounded else -np.pi for c in compiled.world.coordinates])
+    hi = np.array([c.upper if c.bounded else np.pi for c in compiled.world.coordinates])
+    targets += [ConfigTarget(rng.uniform(lo, hi)) for _ in range(3)]
+    q0 = nominal_start(compiled.symbols)
+    sim = Simulator(compiled, Controller(compiled), State(q0, np.zeros(n), 0.0,
+                                                          compiled.graph.start), native=False)
+    out = []
+    for _ in range(seconds):
+        target = targets[rng.integers(len(targets))]
+        for _ in range(round(1.0 / sim.dt)):
+            out.append((sim.state.copy(), target))
+            sim.step(target)
+    return out
+
+
+@pytest.mark.parametrize("name", ["lever", "dual", "pr2", "delta"])
+def test_steps_match_the_python_controller(name: str, tasks) -> None:
+    """Step by step through a random-switching run: same q̈, rows and status."""
+    compiled = tasks[name]
+    states = _episode(compiled, 2, 0)
+    py, core = Controller(compiled), Controller(compiled).native_core()
+    assert core is not None
+    for k, (s, target) in enumerate(states):
+        want = py.step(s.mode, target, s.q, s.qd, s.t)
+        qdd, ev = core.step(s.mode, target, s.q, s.qd, s.t)
+        assert native_core.STATUS[ev.status] == want.status, k
+        assert (ev.hard_rows, ev.target_rows, ev.collision_rows) == \
+            (want.hard_rows, want.target_rows, want.collision_rows), k
+        scale = max(1.0, float(np.max(np.abs(want.qdd))))
+        assert float(np.max(np.abs(qdd - want.qdd))) <= RTOL * scale, k
+        if want.collision_rows:
+            assert ev.last_min_distance == pytest.approx(want.min_distance, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", ["lever", "dual"])
+def test_whole_decisions_agree(name: str, tasks) -> None:
+    """One decision (1 s, 200 steps) from the same state: native and Python end together."""
+    compiled = tasks[name]
+    q0 = nominal_start(compiled.symbols)
+    n = len(q0)
+    for target in (ModeTarget(1), ModeTarget(0)):
+        ends = []
+        for native in (True, False):
+            sim = Simulator(compiled, Controller(compiled),
+                            State(q0.copy(), np.zeros(n), 0.0, compiled.graph.start),
+                            native=native)
+            record: list = []
+            adv = sim.advance(target, 200, record=record)
+            assert adv.steps == len(record) == sim.events.steps
+            ends.append((sim.state.copy(), sim.events, record))
+        (a, ea, ra), (b, eb, rb) = ends
+        assert a.mode == b.mode and a.t == pytest.approx(b.t, abs=1e-12)
+        assert np.max(np.abs(a.q - b.q)) < 1e-6
+        assert (ea.braked, ea.relaxed, ea.clipped, len(ea.switches)) == \
+            (eb.braked, eb.relaxed, eb.clipped, len(eb.switches))
+        assert [r[3] for r in ra] == [r[3] for r in rb]
+
+
+@pytest.mark.parametrize("name", ["pr2", "delta"])
+def test_kinematics_matches_pinocchio(name: str, tasks) -> None:
+    """rd_kinematics: joint placements, world Jacobian and its time derivative."""
+    compiled = tasks[name]
+    core = Controller(compiled).native_core()
+    model = compiled.world.model
+    data = model.createData()
+    rng = np.random.default_rng(1)
+    nj, nv = model.njoints, model.nv
+    oMi, J, dJ, V = np.zeros((nj, 12)), np.zeros((nv, 6)), np.zeros((nv, 6)), np.zeros((nj, 6))
+    for _ in range(5):
+        q, qd = rng.uniform(-1, 1, model.nq), rng.uniform(-2, 2, nv)
+        core.lib.rd_kinematics(native_core.ctypes.addressof(core._spec.chain), q.ctypes.data,
+                               qd.ctypes.data, nv, oMi.ctypes.data, J.ctypes.data,
+                               dJ.ctypes.data, V.ctypes.data)
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        for j in range(1, nj):
+            m = data.oMi[j]
+            want = np.concatenate((m.rotation.reshape(-1, order="F"), m.translation))
+            assert np.allclose(oMi[j], want, atol=1e-12), j
+        assert np.allclose(J.T, data.J, atol=1e-12)
+        assert np.allclose(dJ.T, data.dJ, atol=1e-11)
+
+
+def test_projector_matches_the_svd(tasks) -> None:
+    """rd_projector (Jacobi) against numpy's SVD, full-rank and rank-deficient rows."""
+    core = Controller(tasks["lever"]).native_core()
+    rng = np.random.default_rng(2)
+    n = 12
+    for m, rank in ((4, 4), (8, 5), (12, 12), (3, 1)):
+        a = rng.normal(size=(rank, n))
+        rows = np.ascontiguousarray((rng.normal(size=(m, rank)) @ a))
+        accel = rng.uniform(0.1, 10, n)
+        p, work = np.zeros((n, n)), np.zeros(m * n)
+        got_rank = core.lib.rd_projector(m, n, rows.ctypes.data, accel.ctypes.data, 1e-9,
+                                         work.ctypes.data, p.ctypes.data)
+        _, s, vt = np.linalg.svd(rows * accel, full_matrices=False)
+        vr = vt[s > 1e-9 * s[0]]
+        assert got_rank == rank == len(vr)
+        assert np.allclose(p, np.eye(n) - vr.T @ vr, atol=1e-12)
+
+
+def test_python_fallback_when_the_core_is_off(tasks, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without the library the controller says why and the simulator runs Python."""
+    monkeypatch.setattr(native_core, "library", lambda: None)
+    monkeypatch.setattr(native_core, "_WHY", "REACTDSL_NATIVE=0")
+    compiled = tasks["lever"]
+    ctl = Controller(compiled)
+    assert ctl.native_core() is None and "REACTDSL_NATIVE=0" in ctl.native_unavailable
+    q0 = nominal_start(compiled.symbols)
+    sim = Simulator(compiled, ctl, State(q0, np.zeros_like(q0), 0.0, compiled.graph.start))
+    assert sim.native is None
+    assert sim.advance(ModeTarget(1), 10).steps == 10 and sim.last.backend != "native"
+
+
+def test_a_new_world_rebuilds_the_core(tasks) -> None:
+    """An obstacle added at run time: the core is rebuilt with its pairs."""
+    compiled = tasks["lever"]
+    q0 = nominal_start(compiled.symbols)
+    sim = Simulator(compiled, Controller(compiled),
+                    State(q0, np.zeros_like(q0), 0.0, compiled.graph.start))
+    before = sim.native
+    pairs = before._spec.npairs
+    sim.add_obstacle({"name": "ball", "xyz": [0.3, 0.3, 0.4], "geometry": [{"sphere": 0.05}]})
+    after = sim.native
+    assert after is not None and after is not before and after._spec.npairs > pairs
+    assert sim.advance(ModeTarget(1), 20).steps == 20
