@@ -90,7 +90,7 @@ _SETTINGS2 = ("gov_horizon gov_step obs_max_dt obs_max_corr obs_smooth brake_wei
 
 class Settings(ctypes.Structure):
     _fields_ = ([("nq", _I)] + [(n, _D) for n in _SETTINGS] + [("refresh", _I)]
-                + [(n, _D) for n in _SETTINGS2])
+                + [(n, _D) for n in _SETTINGS2] + [("fast", _I)])
 
 
 class Spec(ctypes.Structure):
@@ -180,10 +180,12 @@ def _load(path: Path) -> ctypes.CDLL:
     lib.rd_core_step.restype = _I
     lib.rd_core_step.argtypes = [_P, _I, _P, _P, _P, _D, _P, _P, _P]
     lib.rd_core_last_qdd.restype, lib.rd_core_last_qdd.argtypes = None, [_P, _P]
+    lib.rd_core_set_fast.restype = None
+    lib.rd_core_set_fast.argtypes = [_P, _I]
     lib.rd_kinematics.restype = None
     lib.rd_kinematics.argtypes = [_P, _P, _P, _I, _P, _P, _P, _P]
     lib.rd_projector.restype = _I
-    lib.rd_projector.argtypes = [_I, _I, _P, _P, _D, _P, _P]
+    lib.rd_projector.argtypes = [_I, _I, _P, _P, _D, _P, _P, _P]
     return lib
 
 
@@ -252,6 +254,8 @@ class NativeCore:
         self.lib = lib
         self.controller = controller
         self._keep: list = []
+        self._motions: list = []
+        self.frames: list[str] = []
         self._spec = self._make_spec(controller)
         self._core = lib.rd_core_new(ctypes.byref(self._spec))
         if not self._core:
@@ -260,6 +264,7 @@ class NativeCore:
         self._mode = ctypes.c_int(0)
         self._t = ctypes.c_double(0.0)
         self._qdd = np.zeros(controller.nq)
+        self._maps: dict[tuple[int, int], object] = {}
 
     # -- tables -------------------------------------------------------------------------------
     def _arr(self, a, dtype=float) -> int:
@@ -334,7 +339,8 @@ class NativeCore:
                      gov_horizon=_governor()[0], gov_step=_governor()[1], obs_max_dt=MAX_DT,
                      obs_max_corr=MAX_CORRECTION, obs_smooth=SMOOTHING,
                      brake_weight=BRAKE_SLACK_WEIGHT, equality_weight=EQUALITY_WEIGHT,
-                     tol_p=tol.position, tol_v=tol.velocity, goal_tol=tol.position)
+                     tol_p=tol.position, tol_v=tol.velocity, goal_tol=tol.position,
+                     fast=1)
         spec = Spec(s=s, n_modes=nm, fns=ctypes.addressof(fns), modes=ctypes.addressof(sigmas),
                     neighbours=self._arr(neighbours, np.uint8), box_table=self._arr(box),
                     accel=self._arr(b.accel), accel_ns=self._arr(ctl.null_space.accel),
@@ -429,15 +435,22 @@ class NativeCore:
         return plan, (q_t, t_eq, t_in)
 
     def flats(self, t: float, steps: int, dt: float) -> np.ndarray | None:
-        """(steps, F·24) moving-frame motions at each step's t (the C loop's t sequence)."""
+        """(steps, F·24) moving-frame motions at each step's t: t, t + dt, … summed in
+        order, as the C loop advances t; one mapped CasADi call per frame."""
         if not self._motions:
             return None
+        ts = np.add.accumulate(np.concatenate(([t], np.full(max(steps - 1, 0), dt))))
         out = np.empty((steps, 24 * len(self._motions)))
-        for k in range(steps):
-            for i, m in enumerate(self._motions):
-                m.flat(t, out[k, 24 * i:24 * (i + 1)])
-            t += dt
+        for i, m in enumerate(self._motions):
+            out[:, 24 * i:24 * (i + 1)] = self._mapped(i, steps)(ts[None, :]).full().T
         return out
+
+    def _mapped(self, frame: int, steps: int):
+        """Frame ``frame``'s flat motion function mapped over ``steps`` times (cached)."""
+        f = self._maps.get((frame, steps))
+        if f is None:
+            f = self._maps[(frame, steps)] = self._motions[frame]._flat[0].map(steps)
+        return f
 
     def simulate(self, state, target: Target, steps: int, *, check_goal: bool = False,
                  record: np.ndarray | None = None) -> Events:
@@ -480,6 +493,14 @@ class NativeCore:
         if rc:
             raise RuntimeError("native core: a generated function or coal failed")
         return self._qdd.copy(), self._events
+
+    def exact_reference(self, on: bool = True) -> None:
+        """Make the core's steps those of the Python controller to rounding: without the
+        shortcuts of ``csrc/step.c``: the box bound of the broad phase
+        (``tight_broad_phase``: it skips coal queries whose rows would be dropped anyway, but
+        leaves those pairs' cached GJK guesses older, so their later distances differ within
+        GJK's tolerance) and the low-rank products with the projector (other rounding)."""
+        self.lib.rd_core_set_fast(self._core, int(not on))
 
     def last_qdd(self) -> np.ndarray:
         """q̈ of the last step (a copy)."""

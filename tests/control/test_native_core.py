@@ -61,6 +61,7 @@ def test_steps_match_the_recorded_reference(name: str, tasks) -> None:
     ctl = Controller(compiled)
     core = ctl.native_core()
     assert core is not None
+    core.exact_reference()
     dt = 1.0 / compiled.task.controller.rate_hz
     order = ("solved", "braked", "clipped", "relaxed")
     for seg in range(int(ref["segments"])):
@@ -109,6 +110,7 @@ def test_steps_match_the_python_controller(name: str, tasks) -> None:
     states = _episode(compiled, 2, 0)
     py, core = Controller(compiled), Controller(compiled).native_core()
     assert core is not None
+    core.exact_reference()
     for k, (s, target) in enumerate(states):
         want = py.step(s.mode, target, s.q, s.qd, s.t)
         qdd, ev = core.step(s.mode, target, s.q, s.qd, s.t)
@@ -180,7 +182,7 @@ def test_projector_matches_the_svd(tasks) -> None:
         accel = rng.uniform(0.1, 10, n)
         p, work = np.zeros((n, n)), np.zeros(m * n)
         got_rank = core.lib.rd_projector(m, n, rows.ctypes.data, accel.ctypes.data, 1e-9,
-                                         work.ctypes.data, p.ctypes.data)
+                                         work.ctypes.data, p.ctypes.data, None)
         _, s, vt = np.linalg.svd(rows * accel, full_matrices=False)
         vr = vt[s > 1e-9 * s[0]]
         assert got_rank == rank == len(vr)

@@ -55,3 +55,53 @@ void rd_capacity(int K, int n, const double *rows, const double *accel, const do
         out[k] = best > fixed_tol * free ? best : free;
     }
 }
+
+/* y = P w with P = I - V'V (r > 0: V r x n orthonormal rows, 2 n r products instead of
+   n^2) or P = N'N (r < 0: N -r x n orthonormal rows spanning the null space). */
+static void project(int n, int r, const double *V, const double *w, double *y) {
+    int null = r < 0, k = null ? -r : r;
+    for (int i = 0; i < n; ++i) y[i] = null ? 0.0 : w[i];
+    for (int b = 0; b < k; ++b) {
+        const double *v = V + (long)n * b;
+        double s = 0.0;
+        for (int i = 0; i < n; ++i) s += v[i] * w[i];
+        if (null)
+            for (int i = 0; i < n; ++i) y[i] += s * v[i];
+        else
+            for (int i = 0; i < n; ++i) y[i] -= s * v[i];
+    }
+}
+
+/* rd_capacity with the projector in a low-rank form (project: r > 0 the row space V,
+   r < 0 a null-space basis; the same candidates and formulas, other rounding). work: 8n. */
+void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *accel,
+                         const double *V, double fixed_tol, double *work, double *out) {
+    double *js = work, *pj = work + n, *w = work + 2 * n, *y = work + 5 * n;
+    for (int k = 0; k < K; ++k) {
+        const double *row = rows + (long)n * k;
+        double free = 0.0;
+        for (int i = 0; i < n; ++i) {
+            js[i] = row[i] * accel[i];
+            free += fabs(row[i]) * accel[i];
+        }
+        project(n, r, V, js, pj);
+        for (int l = 0; l < n; ++l) {
+            w[l] = js[l] > 0 ? 1.0 : (js[l] < 0 ? -1.0 : 0.0);
+            w[n + l] = pj[l] > 0 ? 1.0 : (pj[l] < 0 ? -1.0 : 0.0);
+        }
+        project(n, r, V, w, y);
+        project(n, r, V, w + n, y + n);
+        project(n, r, V, pj, y + 2 * n);
+        double best = 0.0;
+        for (int c = 0; c < 3; ++c) {
+            const double *yc = y + (long)n * c;
+            double reach = 0.0, value = 0.0;
+            for (int i = 0; i < n; ++i) {
+                reach = rd_mx(reach, fabs(yc[i]));
+                value += js[i] * yc[i];
+            }
+            if (reach > 1e-12) best = rd_mx(best, value / reach);
+        }
+        out[k] = best > fixed_tol * free ? best : free;
+    }
+}

@@ -94,6 +94,7 @@ typedef struct {
     double brake_weight, equality_weight;        /* fallback.py */
     double tol_p, tol_v;                         /* controller tolerance (tracking.py) */
     double goal_tol;                             /* goal.py: position tolerance */
+    int fast;                    /* 1: step.c's box bound and low-rank projector (0: as Python) */
 } rd_settings;
 
 /* The collision world: kinematics, geometry placements and distances. */
@@ -135,6 +136,10 @@ typedef struct {
 typedef struct {
     int has_p, key, age, valid_key;
     double *P;                   /* n x n */
+    double *V;                   /* rank x n: P = I - V'V */
+    int rank;
+    double *N;                   /* nullity x n: P = N'N */
+    int nullity;
     double *coords;              /* n: coordinate capacities of P */
     double *work;                /* Jacobi SVD work */
 } rd_nullspace;
@@ -204,7 +209,10 @@ void rd_observer_correction(rd_observer *o, int K, const int *pairs, const doubl
                             double t, const rd_settings *s, double *out);
 void rd_observer_predicted(rd_observer *o, int K, const int *pairs, const double *ddd);
 int rd_projector(int m, int n, const double *A, const double *accel, double rank_tol,
-                 double *work, double *P);
+                 double *work, double *P, double *V);
+int rd_null_basis(int n, int k, const double *P, double *N, double *work);
+void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *accel,
+                         const double *V, double fixed_tol, double *work, double *out);
 int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *q,
                        const double *qd, double t, const double *flat, rd_events *ev);
 

@@ -10,9 +10,10 @@
 
 #define SWEEPS 60
 
-/* A: m x n row-major; work: m x n. Returns the rank kept. */
+/* A: m x n row-major; work: m x n; V (NULL or m x n): the kept right singular vectors,
+   one per row. Returns the rank kept. */
 int rd_projector(int m, int n, const double *A, const double *accel, double rank_tol,
-                 double *work, double *P) {
+                 double *work, double *P, double *V) {
     double *U = work;
     for (int i = 0; i < m; ++i)
         for (int j = 0; j < n; ++j) U[(long)n * i + j] = A[(long)n * i + j] * accel[j];
@@ -60,10 +61,51 @@ int rd_projector(int m, int n, const double *A, const double *accel, double rank
         for (int j = 0; j < n; ++j) s += ri[j] * ri[j];
         s = sqrt(s);
         if (!(s > floor)) continue;
-        ++rank;
         for (int j = 0; j < n; ++j) ri[j] /= s;
+        if (V) memcpy(V + (long)n * rank, ri, sizeof(double) * n);
+        ++rank;
         for (int a = 0; a < n; ++a)
             for (int b = 0; b < n; ++b) P[(long)n * a + b] -= ri[a] * ri[b];
     }
     return rank;
+}
+
+/* An orthonormal basis N (k x n rows, k = n - rank) of the range of the projector P (n x n,
+   symmetric, idempotent): Gram-Schmidt on its columns, the largest residual first, so that
+   P = N'N. Returns k (stops early at residuals below 1e-9). work: n. */
+int rd_null_basis(int n, int k, const double *P, double *N, double *work) {
+    int got = 0;
+    for (int step = 0; step < k; ++step) {
+        int best = -1;
+        double best_norm = 0.0;
+        for (int j = 0; j < n; ++j) {
+            const double *col = P + (long)n * j;        /* P symmetric: row j = column j */
+            for (int i = 0; i < n; ++i) work[i] = col[i];
+            for (int b = 0; b < got; ++b) {
+                const double *v = N + (long)n * b;
+                double s = 0.0;
+                for (int i = 0; i < n; ++i) s += v[i] * work[i];
+                for (int i = 0; i < n; ++i) work[i] -= s * v[i];
+            }
+            double nn = 0.0;
+            for (int i = 0; i < n; ++i) nn += work[i] * work[i];
+            if (nn > best_norm) { best_norm = nn; best = j; }
+        }
+        if (best < 0 || best_norm < 1e-18) break;
+        double *v = N + (long)n * got;
+        const double *col = P + (long)n * best;
+        for (int i = 0; i < n; ++i) v[i] = col[i];
+        for (int b = 0; b < got; ++b) {
+            const double *u = N + (long)n * b;
+            double s = 0.0;
+            for (int i = 0; i < n; ++i) s += u[i] * v[i];
+            for (int i = 0; i < n; ++i) v[i] -= s * u[i];
+        }
+        double nrm = 0.0;
+        for (int i = 0; i < n; ++i) nrm += v[i] * v[i];
+        nrm = sqrt(nrm);
+        for (int i = 0; i < n; ++i) v[i] /= nrm;
+        ++got;
+    }
+    return got;
 }

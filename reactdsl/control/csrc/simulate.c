@@ -14,7 +14,7 @@ void rd_core_free(rd_core *c) {
     rd_qp_free(&c->main_qp);
     rd_qp_free(&c->brake_qp);
     if (c->geo) rd_distance_free(c->geo->dist);
-    void *bufs[] = {c->box_coupled, c->last_qdd, c->ns.P, c->ns.coords, c->ns.work,
+    void *bufs[] = {c->box_coupled, c->last_qdd, c->ns.P, c->ns.V, c->ns.N, c->ns.coords, c->ns.work,
                     c->obs.dd, c->obs.pred, c->obs.err, c->obs.dd_stamp, c->obs.pred_stamp,
                     c->obs.err_stamp, c->last_h, c->rows, c->rhs, c->trows, c->trhs, c->gov,
                     c->gov_rhs, c->qm, c->qdm, c->lb, c->ub, c->qdd, c->cap, c->a_k, c->tmp,
@@ -55,6 +55,8 @@ rd_core *rd_core_new(const rd_spec *sp) {
     memcpy(c->box_coupled, sp->box_table, sizeof(double) * 9 * (size_t)n);
     c->last_qdd = zalloc(n, d);
     c->ns.P = zalloc((size_t)n * n, d);
+    c->ns.V = zalloc((size_t)R * n, d);
+    c->ns.N = zalloc((size_t)n * n, d);
     c->ns.coords = zalloc(n, d);
     c->ns.work = zalloc((size_t)R * n + 8 * (size_t)n, d);
     int np = sp->npairs + 1;
@@ -252,3 +254,7 @@ int rd_core_step(rd_core *c, int mode, const rd_plan *plan, const double *q,
 void rd_core_last_qdd(const rd_core *c, double *out) {
     memcpy(out, c->qdd, sizeof(double) * c->s.nq);
 }
+
+/* The shortcuts of step.c on or off (the box bound of the broad phase, the low-rank
+   projector): off, the steps are those of the Python controller to rounding. */
+void rd_core_set_fast(rd_core *c, int on) { c->s.fast = on; }

@@ -41,6 +41,29 @@ static int mode_rows(rd_core *c, int k, const double *q, const double *qd, doubl
 
 /* ---- the null space of the equality rows (capacity.py) -------------------------------- */
 
+/* capacities of K rows (NullSpace.capacity): |rows| a without equality rows */
+static void ns_capacity(rd_core *c, int K, const double *rows, double *out) {
+    int n = c->s.nq;
+    if (!c->ns.has_p) {
+        for (int k = 0; k < K; ++k) {
+            double s = 0.0;
+            for (int j = 0; j < n; ++j) s += fabs(rows[(long)n * k + j]) * c->accel_ns[j];
+            out[k] = s;
+        }
+        return;
+    }
+    const rd_nullspace *ns = &c->ns;
+    if (c->s.fast && 2 * ns->rank < n)
+        rd_capacity_lowrank(K, n, ns->rank, rows, c->accel_ns, ns->V, c->s.fixed_tol,
+                            ns->work, out);
+    else if (c->s.fast && ns->nullity > 0 && 2 * ns->nullity < n)
+        rd_capacity_lowrank(K, n, -ns->nullity, rows, c->accel_ns, ns->N, c->s.fixed_tol,
+                            ns->work, out);
+    else
+        rd_capacity(K, n, rows, c->accel_ns, c->ns.P, c->s.fixed_tol, c->ns.work, out);
+}
+
+
 static void ns_update(rd_core *c, int mode, const double *rows) {
     rd_nullspace *ns = &c->ns;
     int n = c->s.nq;
@@ -60,13 +83,17 @@ static void ns_update(rd_core *c, int mode, const double *rows) {
     double *a = c->tmp;                  /* the equality rows, gathered */
     for (int r = 0; r < m->n_eq; ++r)
         memcpy(a + (long)n * r, rows + (long)n * m->eq_rows[r], sizeof(double) * n);
-    rd_projector(m->n_eq, n, a, c->accel_ns, c->s.rank_tol, ns->work, ns->P);
+    ns->rank = rd_projector(m->n_eq, n, a, c->accel_ns, c->s.rank_tol, ns->work, ns->P, ns->V);
+    ns->nullity = -1;
+    if (c->s.fast && 2 * (n - ns->rank) < n)
+        if (rd_null_basis(n, n - ns->rank, ns->P, ns->N, ns->work) == n - ns->rank)
+            ns->nullity = n - ns->rank;
     ns->has_p = 1;
     /* coordinate capacities c(e_i): the rows of the identity */
     double *eye = c->tmp;
     memset(eye, 0, sizeof(double) * n * n);
     for (int i = 0; i < n; ++i) eye[(long)n * i + i] = 1.0;
-    rd_capacity(n, n, eye, c->accel_ns, ns->P, c->s.fixed_tol, ns->work, ns->coords);
+    ns_capacity(c, n, eye, ns->coords);
     /* the box's position barriers designed for beta_q min(c, a) (limits.box_coupled) */
     double tau = c->s.tau;
     for (int i = 0; i < n; ++i) {
@@ -78,20 +105,6 @@ static void ns_update(rd_core *c, int mode, const double *rows) {
         row[5] = sqrt(2.0 * ai * delta);
         row[6] = ai;
     }
-}
-
-/* capacities of K rows (NullSpace.capacity): |rows| a without equality rows */
-static void ns_capacity(rd_core *c, int K, const double *rows, double *out) {
-    int n = c->s.nq;
-    if (!c->ns.has_p) {
-        for (int k = 0; k < K; ++k) {
-            double s = 0.0;
-            for (int j = 0; j < n; ++j) s += fabs(rows[(long)n * k + j]) * c->accel_ns[j];
-            out[k] = s;
-        }
-        return;
-    }
-    rd_capacity(K, n, rows, c->accel_ns, c->ns.P, c->s.fixed_tol, c->ns.work, out);
 }
 
 /* ---- hard rows of sigma: damped rows, the braking barrier on position inequalities,
@@ -208,6 +221,43 @@ static void fix_normal(rd_core *c, int pid, double *r) {
     for (int i = 0; i < 3; ++i) r[1 + i] = v[i] / s;
 }
 
+/* A lower bound of the distance between box `box` and a sphere (centre x, radius r): the
+   distance from x to the box without its swept radius, less that radius and r. */
+static double box_sphere_gap(const rd_core *c, int box, const double *x, double r) {
+    const double *M = c->oMg + 12 * box, *side = c->sp.shape_param + 4 * box;
+    double dx[3] = {x[0] - M[9], x[1] - M[10], x[2] - M[11]}, s = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        double e = fabs(rd_dot3(M + 3 * i, dx)) - 0.5 * side[i];
+        if (e > 0.0) s += e * e;
+    }
+    return sqrt(s) - c->sp.shape_swept[box] - r;
+}
+
+/* The broad phase's bounding spheres are loose around long boxes (a door, a wall): drop the
+   candidates whose box bound already reaches their activation distance. Their exact
+   distance would be dropped after the query (collision.py: d < act), so the rows are the
+   same; only coal's cached GJK guesses of those pairs age. Returns the candidates left. */
+static int tight_broad_phase(rd_core *c, const rd_mode *mp, int count) {
+    const int *kind = c->sp.shape_kind;
+    int kept = 0;
+    for (int i = 0; i < count; ++i) {
+        int p = c->near[i], ga = mp->geo_a[p], gb = mp->geo_b[p];
+        double lower = -INFINITY;
+        if (kind[ga] == 2)
+            lower = rd_mx(lower, box_sphere_gap(c, ga, c->centers + 3 * mp->ib[p],
+                                                mp->radius[mp->ib[p]]));
+        if (kind[gb] == 2)
+            lower = rd_mx(lower, box_sphere_gap(c, gb, c->centers + 3 * mp->ia[p],
+                                                mp->radius[mp->ia[p]]));
+        if (lower >= c->act[p]) {
+            c->active[(long)ga * mp->ng + gb] = 0;
+            continue;
+        }
+        c->near[kept++] = p;
+    }
+    return kept;
+}
+
 /* Fills d, jd, dd, drift, pairs of the kept rows and their a_k (c->a_k); returns K. */
 static int collision_rows(rd_core *c, int mode, const double *q, const double *qd, double t,
                           const double *flat, double *min_d) {
@@ -234,6 +284,7 @@ static int collision_rows(rd_core *c, int mode, const double *q, const double *q
     }
     int count = rd_broad(mp, &c->world, qd, c->s.activation, c->s.braking_act, c->s.horizon,
                          nm, c->mslot, c->mcv, c->act, c->speed, c->near);
+    if (count && c->s.fast) count = tight_broad_phase(c, mp, count);
     if (!count) return 0;
     if (rd_distance_compute(g->dist, g->ng, c->active, c->oMg, c->results, 10)) return -1;
     for (int i = 0; i < count; ++i) {
