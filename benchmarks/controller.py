@@ -4,12 +4,20 @@ For each task: from the nominal start, an episode of random actions (mode switch
 random targets, one per second, seeded) is simulated at the task's rate; every step is timed
 (assemble + solve + integrate + mode tracking, collision rows included). Reported per task:
 
-- ``step_us``: median µs per step with the default backend (DAQP hot start, PIQP fallback);
-- ``rt_factor``: (1 / rate_hz) / median step time — how many times faster than real time on
-  one core;
-- ``piqp_step_us``: the same episode with PIQP as the only backend;
-- ``naive_step_us``: the same controller evaluating the constraint functions with the CasADi
-  virtual machine and numpy arguments instead of the compiled C (the naive implementation);
+- ``step_us``: µs per step of the default, the native core (``control/native_core.py``):
+  one call per decision (1 s, 200 steps), the median over decisions of the call's time per
+  step (Python's share per call included);
+- ``rt_factor``: (1 / rate_hz) / ``step_us`` — how many times faster than real time on one
+  core;
+- ``python_step_us``: the median per ``Simulator.step`` of the Python controller (the
+  reference, ``REACTDSL_NATIVE=0``), DAQP hot start and PIQP fallback;
+- ``piqp_step_us``: the Python controller with PIQP as the only backend;
+- ``naive_step_us``: the Python controller evaluating the constraint functions with the
+  CasADi virtual machine and numpy arguments instead of the compiled C (the naive
+  implementation);
+- ``speedup_vs_python``, ``speedup_vs_naive``: their ratios to ``step_us``, same run;
+- ``native_vs_python_max_abs``: max |q̈_native − q̈_Python| along the Python run's states
+  (the core in ``exact_reference`` mode, stepping through them in order);
 - ``daqp_vs_piqp_max_abs``: on the states of the default run, max |q̈_DAQP − q̈_PIQP| with
   PIQP polished to its exact active set (agreement check of the hot-started backend);
 - with ``--baseline DIR`` (the ``reactdsl/control`` folder of another checkout, e.g. a git
@@ -29,6 +37,7 @@ import argparse
 import importlib
 import importlib.util
 import json
+import os
 import platform
 import statistics
 import sys
@@ -62,17 +71,26 @@ class NaiveController(Controller):
         return tuple(np.asarray(x) for x in self._vm[mode].call([q, qd, t]))
 
 
-def episode(compiled, controller, seconds: float, seed: int):
+def episode(compiled, controller, seconds: float, seed: int, native: bool = False):
+    """(median µs per step, the states and targets met, events) of a random-switching run;
+    ``native``: one ``Simulator.advance`` call per decision (timed per decision)."""
     rng = np.random.default_rng(seed)
     targets = [ModeTarget(k) for k in range(len(compiled.graph.modes))]
     targets += [ConfigTarget(q) for q in random_targets(compiled, 5, rng)]
     q0 = nominal_start(compiled.symbols)
     sim = Simulator(compiled, controller, State(q0, np.zeros_like(q0), 0.0,
-                                                compiled.graph.start))
+                                                compiled.graph.start), native=native)
+    if native and sim.native is None:
+        raise SystemExit(f"native core unavailable: {controller.native_unavailable}")
     steps = round(1.0 / sim.dt)
     times, states = [], []
     for _ in range(int(seconds)):
         target = targets[rng.integers(len(targets))]
+        if native:
+            t0 = time.perf_counter_ns()
+            n = sim.advance(target, steps).steps
+            times.append((time.perf_counter_ns() - t0) / max(n, 1))
+            continue
         for _ in range(steps):
             states.append((sim.state.copy(), target))
             t0 = time.perf_counter_ns()
@@ -103,15 +121,25 @@ def bench(name: str, seconds: float, out: Path, baseline: type | None = None,
           repeat: int = 1) -> dict:
     compiled = compile_task(ROOT / "tasks" / f"{name}.yaml", out / name)
     rate = compiled.task.controller.rate_hz
-    runs, base_runs = [], []
+    runs, base_runs, py_runs = [], [], []
     for _ in range(repeat):
-        step_us, states, events = episode(compiled, Controller(compiled), seconds, 0)
+        step_us, _, events = episode(compiled, Controller(compiled), seconds, 0, native=True)
         runs.append(step_us)
+        py_us, states, _ = episode(compiled, Controller(compiled), seconds, 0)
+        py_runs.append(py_us)
         if baseline is not None:
             base_runs.append(episode(compiled, baseline(compiled), seconds, 0)[0])
-    step_us = statistics.median(runs)
+    step_us, python_us = statistics.median(runs), statistics.median(py_runs)
     piqp_us, _, _ = episode(compiled, Controller(compiled, solver="piqp"), seconds, 0)
     naive_us, _, _ = episode(compiled, NaiveController(compiled), seconds, 0)
+    core = Controller(compiled).native_core()
+    core.exact_reference()
+    native_diff = 0.0
+    py = Controller(compiled)
+    for s, target in states:
+        a = py.step(s.mode, target, s.q, s.qd, s.t)
+        native_diff = max(native_diff, float(np.abs(core.step(s.mode, target, s.q, s.qd,
+                                                               s.t)[0] - a.qdd).max()))
     reference = Controller(compiled, solver="piqp")
     reference.solver = PiqpSolver(polish=True)
     check = Controller(compiled)
@@ -125,8 +153,13 @@ def bench(name: str, seconds: float, out: Path, baseline: type | None = None,
         "task": name, "nq": compiled.world.nq, "rate_hz": rate,
         "steps": len(states), "braked": events.braked, "clipped": events.clipped,
         "step_us": round(step_us, 1), "rt_factor": round(1e6 / rate / step_us, 1),
-        "piqp_step_us": round(piqp_us, 1), "naive_step_us": round(naive_us, 1),
+        "python_step_us": round(python_us, 1), "piqp_step_us": round(piqp_us, 1),
+        "naive_step_us": round(naive_us, 1),
+        "speedup_vs_python": round(python_us / step_us, 2),
         "speedup_vs_naive": round(naive_us / step_us, 2),
+        "native_vs_python_max_abs": native_diff,
+        "step_us_runs": [round(x, 1) for x in runs],
+        "python_step_us_runs": [round(x, 1) for x in py_runs],
         "daqp_vs_piqp_max_abs": worst,
     }
     if baseline is not None:
@@ -140,7 +173,7 @@ def bench(name: str, seconds: float, out: Path, baseline: type | None = None,
         result.update({"baseline_step_us": round(base_us, 1),
                        "speedup_vs_baseline": round(base_us / step_us, 2),
                        "baseline_max_abs_qdd": diff,
-                       "repeat": repeat, "step_us_runs": [round(x, 1) for x in runs],
+                       "repeat": repeat,
                        "baseline_step_us_runs": [round(x, 1) for x in base_runs]})
     return result
 
@@ -158,7 +191,7 @@ def main() -> None:
     baseline = load_baseline(args.baseline.resolve()) if args.baseline else None
     results = [bench(n, args.seconds, out, baseline, max(1, args.repeat)) for n in args.tasks]
     print(json.dumps({"benchmark": "controller", "machine": platform.machine(),
-                      "results": results}, indent=1))
+                      "load_average_1min": os.getloadavg()[0], "results": results}, indent=1))
 
 
 if __name__ == "__main__":
