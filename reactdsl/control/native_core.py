@@ -47,7 +47,7 @@ from .native_build import Unit, build_shared, cxx_version, warning_flags
 from .targets import ConfigTarget, ModeTarget, Target
 
 CORE_FILES = ("kinematics.c", "mode_fn.c", "nullspace.c", "observer.c", "step.c",
-              "simulate.c", "qp_daqp.c", "distance.cpp")
+              "closed_form.c", "simulate.c", "qp_daqp.c", "distance.cpp")
 """The core's own sources (beside ``native.KERNEL_FILES``, which it links too)."""
 FLAGS = native.FLAGS
 STATUS = ("solved", "braked", "relaxed", "clipped")
@@ -184,6 +184,8 @@ def _load(path: Path) -> ctypes.CDLL:
     lib.rd_core_set_fast.argtypes = [_P, _I]
     lib.rd_kinematics.restype = None
     lib.rd_kinematics.argtypes = [_P, _P, _P, _I, _P, _P, _P, _P]
+    lib.rd_capsule_box.restype = _I
+    lib.rd_capsule_box.argtypes = [_P, _D, _D, _P, _P, _D, _I, _P]
     lib.rd_projector.restype = _I
     lib.rd_projector.argtypes = [_I, _I, _P, _P, _D, _P, _P, _P]
     return lib

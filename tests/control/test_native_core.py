@@ -36,11 +36,21 @@ pytestmark = pytest.mark.skipif(native_core.library() is None,
                                        f"{native_core.unavailable_reason()}")
 
 
+class _Tasks(dict):
+    """Compiled shipped tasks, each compiled on first use."""
+
+    def __init__(self, out: Path):
+        super().__init__()
+        self.out = out
+
+    def __missing__(self, name: str):
+        self[name] = compile_task(ROOT / "tasks" / f"{name}.yaml", self.out / name)
+        return self[name]
+
+
 @pytest.fixture(scope="module")
-def tasks(tmp_path_factory: pytest.TempPathFactory):
-    out = tmp_path_factory.mktemp("native")
-    return {n: compile_task(ROOT / "tasks" / f"{n}.yaml", out / n)
-            for n in ("lever", "dual", "pr2", "delta")}
+def tasks(tmp_path_factory: pytest.TempPathFactory) -> _Tasks:
+    return _Tasks(tmp_path_factory.mktemp("native"))
 
 
 def _maker():
@@ -214,3 +224,37 @@ def test_a_new_world_rebuilds_the_core(tasks) -> None:
     after = sim.native
     assert after is not None and after is not before and after._spec.npairs > pairs
     assert sim.advance(ModeTarget(1), 20).steps == 20
+
+
+def test_capsule_box_closed_form_matches_coal(tasks) -> None:
+    """csrc/closed_form.c against coal's GJK (tolerance 1e-6 on distances: GJK's own)."""
+    import coal
+
+    core = Controller(tasks["lever"]).native_core()
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(300):
+        rc, hl, rb = rng.uniform(0.02, 0.1), rng.uniform(0.05, 0.3), rng.choice([0.0, 0.003])
+        half = rng.uniform(0.05, 0.5, 3)
+        mc = pin.SE3(pin.exp3(rng.normal(size=3)), rng.uniform(-0.8, 0.8, 3))
+        mb = pin.SE3(pin.exp3(rng.normal(size=3)), rng.uniform(-0.3, 0.3, 3))
+        cap, box = coal.Capsule(rc, 2 * hl), coal.Box(*(2 * half))
+        box.setSweptSphereRadius(rb)
+        res = coal.DistanceResult()
+        coal.distance(cap, coal.Transform3s(mc.rotation, mc.translation), box,
+                      coal.Transform3s(mb.rotation, mb.translation), coal.DistanceRequest(), res)
+        flat = [np.concatenate((m.rotation.reshape(-1, order="F"), m.translation))
+                for m in (mc, mb)]
+        out = np.zeros(10)
+        rc_ = core.lib.rd_capsule_box(flat[0].ctypes.data, rc, hl, flat[1].ctypes.data,
+                                      np.ascontiguousarray(half).ctypes.data, rb, 1,
+                                      out.ctypes.data)
+        if rc_ != 0:
+            assert res.min_distance < rc + rb + 1e-6        # the segment touches the core
+            continue
+        checked += 1
+        assert out[0] == pytest.approx(res.min_distance, abs=1e-6)
+        if res.min_distance > 1e-3:
+            assert np.allclose(out[1:4], res.normal, atol=1e-3)
+            assert np.linalg.norm(out[7:10] - out[4:7]) == pytest.approx(out[0], abs=1e-9)
+    assert checked > 200

@@ -76,7 +76,7 @@ rd_distance *rd_distance_new(int ng, const int *kind, const double *param,
 void rd_distance_free(rd_distance *d);
 void rd_distance_reset(rd_distance *d);
 int rd_distance_compute(rd_distance *d, int ng, const unsigned char *active,
-                        const double *oMg, double *results, long stride);
+                        const double *oMg, double *results, long stride, int fast);
 
 /* Scalar settings of the controller and simulator (Python constants named beside). */
 typedef struct {

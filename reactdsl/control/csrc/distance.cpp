@@ -16,6 +16,9 @@
 
 extern "C" {
 
+int rd_capsule_box(const double *Mc, double rc, double hl, const double *Mb, const double *h,
+                   double rb, int capsule_first, double *out);
+
 enum { RD_SPHERE = 0, RD_CAPSULE = 1, RD_BOX = 2, RD_CYLINDER = 3, RD_CONE = 4,
        RD_ELLIPSOID = 5 };
 
@@ -25,6 +28,8 @@ struct rd_distance {
     std::vector<coal::DistanceRequest> requests;
     std::vector<coal::DistanceResult> results;
     std::vector<int> pair_a, pair_b;
+    std::vector<int> kind;
+    std::vector<double> param, swept;
 };
 
 /* shapes: ng kinds (RD_*) with 4 parameters each (sphere r; capsule r, length; box
@@ -48,6 +53,9 @@ rd_distance *rd_distance_new(int ng, const int *kind, const double *param,
         s->setSweptSphereRadius(swept[g]);
         d->shapes.push_back(s);
     }
+    d->kind.assign(kind, kind + ng);
+    d->param.assign(param, param + 4 * ng);
+    d->swept.assign(swept, swept + ng);
     d->pair_a.assign(pa, pa + np);
     d->pair_b.assign(pb, pb + np);
     d->functors.resize(np);
@@ -73,16 +81,30 @@ static coal::Transform3s transform(const double *m) {
     return coal::Transform3s(R, coal::Vec3s(m[9], m[10], m[11]));
 }
 
+/* Capsule-box pairs in closed form (closed_form.c); 0 when done, -1: ask coal. */
+static int closed_form(const rd_distance *d, int a, int b, const double *oMg, double *out) {
+    int ka = d->kind[a], kb = d->kind[b];
+    int cap = ka == RD_CAPSULE && kb == RD_BOX ? a : (kb == RD_CAPSULE && ka == RD_BOX ? b : -1);
+    if (cap < 0) return -1;
+    int box = cap == a ? b : a;
+    const double *pc = &d->param[4 * cap], *pb = &d->param[4 * box];
+    double h[3] = {0.5 * pb[0], 0.5 * pb[1], 0.5 * pb[2]};
+    return rd_capsule_box(oMg + 12 * cap, pc[0] + d->swept[cap], 0.5 * pc[1], oMg + 12 * box,
+                          h, d->swept[box], cap == a, out);
+}
+
 /* Distances of the pairs whose entry of the ng x ng map `active` (row a, column b) is set,
-   at the geometry placements oMg (ng x 12), into results (np x stride doubles). Returns
-   -1 when coal throws (the caller falls back), else 0. */
+   at the geometry placements oMg (ng x 12), into results (np x stride doubles); with
+   `fast`, capsule-box pairs in closed form. Returns -1 when coal throws (the caller falls
+   back), else 0. */
 int rd_distance_compute(rd_distance *d, int ng, const unsigned char *active,
-                        const double *oMg, double *results, long stride) {
+                        const double *oMg, double *results, long stride, int fast) {
     try {
         int np = (int)d->pair_a.size();
         for (int k = 0; k < np; ++k) {
             int a = d->pair_a[k], b = d->pair_b[k];
             if (!active[(long)a * ng + b]) continue;
+            if (fast && closed_form(d, a, b, oMg, results + stride * k) == 0) continue;
             if (!d->functors[k])
                 d->functors[k].reset(new coal::ComputeDistance(d->shapes[a].get(),
                                                                d->shapes[b].get()));

@@ -286,7 +286,8 @@ static int collision_rows(rd_core *c, int mode, const double *q, const double *q
                          nm, c->mslot, c->mcv, c->act, c->speed, c->near);
     if (count && c->s.fast) count = tight_broad_phase(c, mp, count);
     if (!count) return 0;
-    if (rd_distance_compute(g->dist, g->ng, c->active, c->oMg, c->results, 10)) return -1;
+    if (rd_distance_compute(g->dist, g->ng, c->active, c->oMg, c->results, 10, c->s.fast))
+        return -1;
     for (int i = 0; i < count; ++i) {
         int pid = mp->pair_ids[c->near[i]];
         fix_normal(c, pid, c->results + 10 * pid);
