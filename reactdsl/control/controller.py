@@ -37,6 +37,10 @@ hard (so a held object stays held) and the collision and inequality rows soft (s
 that fails, the equality rows become least squares within the box; only if no solver
 answers, q̈ = clip(−q̇/τ) within the box. It never returns NaN and reports what happened.
 
+This class is the reference implementation. The simulator runs its C mirror by default
+(``native_core.NativeCore``, ``native_core()``: the same blocks in ``csrc/step.c``, one call
+per decision); ``step`` here is what the tests hold it to.
+
 Cost of a step (issue #4 item 7). Everything that depends only on (σ, kind of target) is
 kept in a ``_Plan``: the row selections and, without target equalities (or for k_q'),
 H itself, which DAQP then neither compares nor refactors. The box, the collision rows
