@@ -27,6 +27,7 @@ not taken from the wheel, so iterates can differ in the last bits.
 from __future__ import annotations
 
 import ctypes
+import fcntl
 import hashlib
 import os
 import warnings
@@ -159,12 +160,17 @@ def _build(fresh: bool = False) -> Path:
     if out.is_file() and not fresh:
         return out
     folder.mkdir(parents=True, exist_ok=True)
-    tmp = folder / f".lib-{os.getpid()}-{os.urandom(4).hex()}.so"
-    try:
-        build_shared(units, tmp, compiler, link=link)
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+    # one builder at a time (data workers start together): the others wait and load its copy
+    with open(folder / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if out.is_file() and not fresh:
+            return out
+        tmp = folder / f".lib-{os.getpid()}-{os.urandom(4).hex()}.so"
+        try:
+            build_shared(units, tmp, compiler, link=link)
+            os.replace(tmp, out)
+        finally:
+            tmp.unlink(missing_ok=True)
     return out
 
 
@@ -458,10 +464,10 @@ class NativeCore:
                  record: np.ndarray | None = None) -> Events:
         """Up to ``steps`` controller steps of ``target`` from ``state`` (a ``sim.State``,
         updated in place); stops at a mode switch or (``check_goal``) the goal."""
-        if not (state.q.flags.c_contiguous and state.q.dtype == np.float64):
-            state.q = np.ascontiguousarray(state.q, dtype=float)
-        if not (state.qd.flags.c_contiguous and state.qd.dtype == np.float64):
-            state.qd = np.ascontiguousarray(state.qd, dtype=float)
+        # fresh arrays, as the Python simulator makes each step: an array the caller holds
+        # (a start configuration) is never changed in place
+        state.q = np.array(state.q, dtype=float)
+        state.qd = np.array(state.qd, dtype=float)
         plan, keep = self.plan(state.mode, target)
         flats = self.flats(state.t, steps, self.controller.dt)
         self._mode.value = state.mode

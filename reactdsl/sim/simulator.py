@@ -61,6 +61,8 @@ class Events:
     braked: int = 0
     relaxed: int = 0
     clipped: int = 0
+    qp_iterations: int = 0
+    """DAQP iterations of the main QPs (native core only)."""
 
 
 class Simulator:
@@ -116,6 +118,7 @@ class Simulator:
         e.braked += ev.braked
         e.relaxed += ev.relaxed
         e.clipped += ev.clipped
+        e.qp_iterations += ev.qp_iterations
         if ev.switched:
             e.switches.append((self.state.t, mode, self.state.mode))
 

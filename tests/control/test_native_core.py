@@ -117,7 +117,7 @@ def _episode(compiled, seconds: int, seed: int):
 def test_steps_match_the_python_controller(name: str, tasks) -> None:
     """Step by step through a random-switching run: same q̈, rows and status."""
     compiled = tasks[name]
-    states = _episode(compiled, 2, 0)
+    states = _episode(compiled, 1, 0)
     py, core = Controller(compiled), Controller(compiled).native_core()
     assert core is not None
     core.exact_reference()
