@@ -273,6 +273,7 @@ class NativeCore:
         self._t = ctypes.c_double(0.0)
         self._qdd = np.zeros(controller.nq)
         self._maps: dict[tuple[int, int], object] = {}
+        self._plans: dict[tuple[int, int], tuple] = {}
 
     # -- tables -------------------------------------------------------------------------------
     def _arr(self, a, dtype=float) -> int:
@@ -428,7 +429,19 @@ class NativeCore:
         self.lib.rd_core_reset(self._core)
 
     def plan(self, mode: int, target: Target) -> tuple[Plan, tuple]:
-        """The ``rd_plan`` of (σ, target) and the arrays it points into."""
+        """The ``rd_plan`` of (σ, target) and the arrays it points into (cached per mode and
+        target object; the entry keeps the target, so its id stays its own)."""
+        key = (mode, id(target))
+        hit = self._plans.get(key)
+        if hit is not None and hit[0] is target:
+            return hit[1], hit[2]
+        if len(self._plans) > 4096:
+            self._plans.clear()
+        plan, keep = self._make_plan(mode, target)
+        self._plans[key] = (target, plan, keep)
+        return plan, keep
+
+    def _make_plan(self, mode: int, target: Target) -> tuple[Plan, tuple]:
         p = self.controller._plan(mode, target)
         q_t = np.ascontiguousarray(target.q, dtype=float) if isinstance(target, ConfigTarget) \
             else np.zeros(0)
@@ -449,7 +462,7 @@ class NativeCore:
             return None
         ts = np.add.accumulate(np.concatenate(([t], np.full(max(steps - 1, 0), dt))))
         out = np.empty((steps, 24 * len(self._motions)))
-        for i, m in enumerate(self._motions):
+        for i in range(len(self._motions)):
             out[:, 24 * i:24 * (i + 1)] = self._mapped(i, steps)(ts[None, :]).full().T
         return out
 
@@ -468,7 +481,7 @@ class NativeCore:
         # (a start configuration) is never changed in place
         state.q = np.array(state.q, dtype=float)
         state.qd = np.array(state.qd, dtype=float)
-        plan, keep = self.plan(state.mode, target)
+        plan, _keep = self.plan(state.mode, target)
         flats = self.flats(state.t, steps, self.controller.dt)
         self._mode.value = state.mode
         self._t.value = state.t
@@ -479,7 +492,6 @@ class NativeCore:
             flats.ctypes.data if flats is not None else None,
             flats.shape[1] if flats is not None else 0,
             record.ctypes.data if record is not None else None, ctypes.byref(ev))
-        del keep
         if rc:
             raise RuntimeError("native core: a generated function or coal failed")
         state.mode = self._mode.value
@@ -489,7 +501,7 @@ class NativeCore:
     def step(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
              ) -> tuple[np.ndarray, Events]:
         """One controller step without integration: (q̈, events of the step)."""
-        plan, keep = self.plan(mode, target)
+        plan, _keep = self.plan(mode, target)
         flats = self.flats(t, 1, self.controller.dt)
         q = np.ascontiguousarray(q, dtype=float)
         qd = np.ascontiguousarray(qd, dtype=float)
@@ -497,7 +509,6 @@ class NativeCore:
                                    qd.ctypes.data, float(t),
                                    flats.ctypes.data if flats is not None else None,
                                    self._qdd.ctypes.data, ctypes.byref(self._events))
-        del keep
         if rc:
             raise RuntimeError("native core: a generated function or coal failed")
         return self._qdd.copy(), self._events

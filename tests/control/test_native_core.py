@@ -188,7 +188,7 @@ def test_projector_matches_the_svd(tasks) -> None:
     n = 12
     for m, rank in ((4, 4), (8, 5), (12, 12), (3, 1)):
         a = rng.normal(size=(rank, n))
-        rows = np.ascontiguousarray((rng.normal(size=(m, rank)) @ a))
+        rows = np.ascontiguousarray(rng.normal(size=(m, rank)) @ a)
         accel = rng.uniform(0.1, 10, n)
         p, work = np.zeros((n, n)), np.zeros(m * n)
         got_rank = core.lib.rd_projector(m, n, rows.ctypes.data, accel.ctypes.data, 1e-9,
