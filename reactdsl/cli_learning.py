@@ -198,3 +198,20 @@ def evaluate(
     table.add_row("wall time (s)", f"{s['wall_s']:.0f} on {s['workers']} worker(s)")
     out.print(table)
     out.print(f"report: {path}", markup=False)
+
+
+@app.command(name="convert-policy")
+def convert_policy(
+    old: Annotated[Path, typer.Argument(help="A format-1 policy.zip (an SB3 save) you trust.")],
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="Where to write the "
+                      "format-2 file [default: replace OLD].")] = None,
+) -> None:
+    """Rewrite a policy of reactdsl <= 0.1 (an SB3 pickle) as data-only format 2.
+
+    Reads only the file's JSON header and, through torch's weights-only loader, its tensors;
+    SB3's pickled 'data' entry is never loaded. Run it on files you made or trust."""
+    from .learn.policy.bundle import convert_v1
+
+    with _user_errors(old):
+        path = convert_v1(old, output or old)
+    out.print(f"wrote {path} (policy format 2)", markup=False)

@@ -91,3 +91,22 @@ def test_invalid_task_is_exit_2(tmp_path: Path) -> None:
     assert res.exit_code == 2
     assert "bad.yaml:" in res.output
     assert not (tmp_path / "o").exists()
+
+
+FIXTURES = ROOT / "tests" / "fixtures" / "policies"
+
+
+@pytest.mark.parametrize("name", ["sb3-payload.zip", "v2-with-data.zip", "pickled-npy.zip"])
+def test_crafted_policy_runs_nothing_and_is_exit_2(name: str, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    marker = tmp_path / "pwned"
+    monkeypatch.setenv("REACTDSL_PWNED", str(marker))
+    for cmd in (["run", LEVER, "--policy", str(FIXTURES / name), "-t", str(tmp_path / "t.npz")],
+                ["evaluate", LEVER, "--policy", str(FIXTURES / name), "--trials", "1",
+                 "--workers", "1", "-o", str(tmp_path / "e.json")]):
+        res = runner.invoke(app, cmd)
+        assert res.exit_code == 2, res.output
+        assert "Traceback" not in res.output and res.exception is None or \
+            isinstance(res.exception, SystemExit)
+        assert not marker.exists()
+    assert not (tmp_path / "t.npz").exists() and not (tmp_path / "e.json").exists()

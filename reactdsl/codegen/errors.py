@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from ..errors import ReactdslError
 
-class CodegenError(Exception):
+
+class CodegenError(ReactdslError):
     """Generating, compiling or loading a C library failed.
 
     The message is meant for a user and says what was run and why it failed (for a compile

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..compiler import CompiledTask
+from ..errors import ReactdslError
 from ..sim.random_states import StateSampler
 from ..sim.safety import all_pairs
 from ..sim.state import State
@@ -15,7 +16,7 @@ from ..sim.state import State
 MAX_TRIES = 2000
 
 
-class NoValidState(RuntimeError):
+class NoValidState(ReactdslError, RuntimeError):
     """No valid state of a mode was found within ``MAX_TRIES`` projections."""
 
 

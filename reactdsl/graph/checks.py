@@ -11,6 +11,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import ReactdslError
 from ..world.rest_pose import region_centre, surface_rest
 from .modes import ModeGraph
 from .selector import selects
@@ -18,7 +19,7 @@ from .stack import ConstraintLibrary
 from .symbols import SymbolicWorld
 
 
-class CompileError(Exception):
+class CompileError(ReactdslError):
     """The task is valid YAML and schema but cannot be compiled; the message says why."""
 
 

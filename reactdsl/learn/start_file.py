@@ -19,11 +19,12 @@ import numpy as np
 import yaml
 
 from ..compiler import CompiledTask
+from ..errors import ReactdslError
 from ..graph.checks import nominal_start
 from ..sim.state import State
 
 
-class StartFileError(ValueError):
+class StartFileError(ReactdslError, ValueError):
     pass
 
 

@@ -16,6 +16,7 @@ import pinocchio as pin
 
 from ..control.collision import CollisionRows
 from ..control.controller import Controller
+from ..errors import ReactdslError
 from ..graph.collision_pairs import plan
 from ..graph.modes import ModeGraph
 from ..spec.obstacle import Obstacle
@@ -23,7 +24,7 @@ from ..world.assemble import World, _shape, _static_pose
 from ..world.transforms import se3
 
 
-class ObstacleError(ValueError):
+class ObstacleError(ReactdslError, ValueError):
     """The obstacle cannot be added (invalid description, name taken, moving parent)."""
 
 

@@ -12,6 +12,8 @@ import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
+from ..errors import ReactdslError
+
 PathT = tuple[str | int, ...]
 
 
@@ -31,7 +33,7 @@ class Problem:
         return one_line(f"{self.file}:{self.line}:{self.column}: {field}{self.message}")
 
 
-class SpecError(Exception):
+class SpecError(ReactdslError):
     """Raised when a task file is invalid; holds every problem found, sorted by position."""
 
     def __init__(self, problems: Sequence[Problem]):

@@ -19,6 +19,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from ..errors import ReactdslError
 from ..spec.objects import ObjectSpec
 from ..spec.robot import PlanarLimits
 from ..spec.task import TaskSpec
@@ -33,7 +34,7 @@ FREE_AXES = (("x", pin.JointModelPX), ("y", pin.JointModelPY), ("z", pin.JointMo
 """Free objects: translation, then R = Rz(yaw) Ry(pitch) Rx(roll) as a chain of joints."""
 
 
-class AssemblyError(Exception):
+class AssemblyError(ReactdslError):
     """The task cannot be turned into a world model; the message says why."""
 
 

@@ -215,7 +215,7 @@ def test_resume_equals_uninterrupted_run(tmp_path) -> None:
     assert sorted(p.name for p in (tmp_path / "log").iterdir()) == [
         "progress.csv", "progress_from_epoch2.csv"]
 
-    # The saved zip is a regular SB3 model.
+    # The saved zip rebuilds the model without SB3's pickle-based load.
     loaded = load_checkpoint(ckpt)
     obs = torch.as_tensor(data.observations[:5])
     assert torch.equal(loaded.q_net(obs), resumed.model.q_net(obs))

@@ -16,8 +16,9 @@ build and thread count ⇒ bitwise identical weights.
 
 Checkpoints (``checkpoint_dir``), written after every epoch, both atomically:
 
-- ``epoch-NNNN.zip``: SB3 ``save()`` of the whole algorithm (online + target network, Adam
-  state, ``_n_updates``); loadable with ``DoubleDQN.load``.
+- ``epoch-NNNN.zip``: the online and target networks and Adam's state as pickle-free arrays
+  plus JSON (``model_state``, ``common.array_zip``): a checkpoint is data, loading it runs
+  no code (SB3's own ``save``/``load`` unpickle; they are not used);
 - ``state.json``: the commit point — epoch number, the zip's name, the shuffling Generator's
   state, torch's RNG state, the training configuration, the data fingerprint, the per-epoch
   history. It is replaced after the zip, so a crash in between leaves the previous, consistent
@@ -40,8 +41,9 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
+from ..common.array_zip import read_array_zip, write_array_zip
 from ..common.callbacks import EpochCallback, EpochStats
-from ..common.checkpoint import atomic_write, atomic_write_json
+from ..common.checkpoint import atomic_write_json
 from ..common.dataset import Transitions
 from ..common.determinism import (
     deterministic_torch,
@@ -53,13 +55,15 @@ from ..common.determinism import (
 from ..common.logging import make_logger
 from ..common.spaces_env import SpacesOnlyEnv
 from .double_dqn import DoubleDQN
+from .model_state import build_model, model_arrays, network_json
 from .network import DuelingDQNPolicy
 
 if TYPE_CHECKING:
     from ...spec.learning import LearningSpec
 
 STATE_FILE = "state.json"
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_FORMAT = 2
+"""2: pickle-free ``epoch-NNNN.zip`` (1 was an SB3 ``save``, refused: it would unpickle)."""
 
 
 @dataclass(frozen=True)
@@ -167,18 +171,34 @@ def read_state(checkpoint_dir: str | Path) -> dict[str, Any] | None:
     path = Path(checkpoint_dir) / STATE_FILE
     if not path.exists():
         return None
-    state = json.loads(path.read_text())
-    if state.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path}: unknown checkpoint format {state.get('format')!r}")
+    try:
+        state = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: unreadable checkpoint state ({exc}); remove "
+                         f"{path.parent} to train from scratch") from None
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        fmt = state.get("format") if isinstance(state, dict) else None
+        raise ValueError(f"{path}: checkpoint format {fmt!r}, this reactdsl reads format "
+                         f"{CHECKPOINT_FORMAT} (older checkpoints are SB3 pickles and are "
+                         f"not loaded); remove {path.parent} to train from scratch")
     return state
 
 
 def load_checkpoint(checkpoint_dir: str | Path, device: str = "cpu") -> DoubleDQN:
-    """The latest checkpointed model of ``checkpoint_dir`` (``DoubleDQN.load`` of its zip)."""
+    """The latest checkpointed model of ``checkpoint_dir`` (weights and Adam state)."""
     state = read_state(checkpoint_dir)
     if state is None:
         raise FileNotFoundError(f"no {STATE_FILE} in {checkpoint_dir}")
-    return DoubleDQN.load(Path(checkpoint_dir) / state["model"], device=device)
+    return _read_checkpoint(Path(checkpoint_dir), state)
+
+
+def _read_checkpoint(checkpoint_dir: Path, state: dict[str, Any]) -> DoubleDQN:
+    name = state.get("model")
+    if not isinstance(name, str) or Path(name).name != name:
+        raise ValueError(f"{checkpoint_dir / STATE_FILE}: model: expected a file name")
+    docs, arrays = read_array_zip(checkpoint_dir / name, ("checkpoint",))
+    meta = docs["checkpoint"]
+    return build_model(meta.get("network"), arrays, meta.get("optimizer"))
 
 
 def _save_checkpoint(
@@ -191,7 +211,10 @@ def _save_checkpoint(
     history: list[EpochStats],
 ) -> None:
     name = f"epoch-{epoch:04d}.zip"
-    atomic_write(checkpoint_dir / name, lambda tmp: model.save(tmp))
+    arrays, optimizer = model_arrays(model, optimizer=True)
+    write_array_zip(checkpoint_dir / name, {"checkpoint": {
+        "format": CHECKPOINT_FORMAT, "network": network_json(model), "optimizer": optimizer}},
+        arrays)
     atomic_write_json(
         checkpoint_dir / STATE_FILE,
         {
@@ -303,13 +326,19 @@ def _train(
     history: list[EpochStats] = []
     state = read_state(ckpt) if resume and ckpt is not None else None
     if state is not None and ckpt is not None:
-        _check_resumable(state, config, data_info, ckpt)
-        model.set_parameters(str(ckpt / state["model"]), exact_match=True, device=model.device)
-        model._n_updates = int(state["n_updates"])
-        rng = restore_generator(state["rng"]["numpy"])
-        restore_torch_rng(state["rng"]["torch"])
-        start = int(state["epoch"])
-        history = [EpochStats(**h) for h in state["history"]]
+        try:
+            _check_resumable(state, config, data_info, ckpt)
+            saved = _read_checkpoint(ckpt, state)
+            model.policy.load_state_dict(saved.policy.state_dict())
+            model.policy.optimizer.load_state_dict(saved.policy.optimizer.state_dict())
+            model._n_updates = int(state["n_updates"])
+            rng = restore_generator(state["rng"]["numpy"])
+            restore_torch_rng(state["rng"]["torch"])
+            start = int(state["epoch"])
+            history = [EpochStats(**h) for h in state["history"]]
+        except (KeyError, TypeError, AttributeError, RuntimeError) as exc:
+            raise ValueError(f"{ckpt / STATE_FILE}: malformed checkpoint ({type(exc).__name__}"
+                             f": {exc}); remove {ckpt} to train from scratch") from None
 
     # SB3's train() path and _update_learning_rate() need a logger (DESIGN §7).
     model.set_logger(make_logger(log_dir, tensorboard=tensorboard,

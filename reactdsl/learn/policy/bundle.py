@@ -1,21 +1,27 @@
-"""A trained policy as one file: the SB3 model zip with reactdsl's metadata inside it.
+"""A trained policy as one file of data: JSON metadata plus pickle-free weight arrays.
 
-``<name>.zip`` is what ``DoubleDQN.save`` writes (SB3 ignores entries it does not know) plus
-the entry ``reactdsl/policy.json``:
+``<name>.zip`` is an array zip (``learn.common.array_zip``: JSON entries and ``.npy`` arrays,
+read with ``allow_pickle=False``; nothing in it is unpickled or executed) holding
 
-- ``format``: this file's version (``FORMAT``);
-- ``task``: name and hash (``learn.common.task_hash``: the spec without ``learning:`` and
-  the URDFs) — a policy refuses to run on a task whose hash differs;
-- ``actions``: the action set (mode labels and the random targets q'_i, rad or m);
-- ``observation``: the normalisation (limits, velocity bounds, horizon);
-- ``training``: how it was made (data counts, epochs, seed, wall times).
+- ``policy.json``: ``format`` (``FORMAT``), ``task`` (name and hash, ``learn.common.task_hash``:
+  the spec without ``learning:`` and the URDFs — a policy refuses a task whose hash differs),
+  ``actions`` (mode labels and the random targets q'_i, rad or m), ``observation`` (the
+  normalisation), ``network`` (what rebuilds the SB3 model: ``dqn.model_state``) and
+  ``training`` (data counts, epochs, seed, wall times);
+- ``arrays/policy.*.npy``: the online and target networks' weights; ``arrays/space.*.npy``: the
+  observation space's bounds.
 
-Saved atomically: the zip is written to a temporary file beside the target and renamed.
+Format 1 (reactdsl ≤ 0.1) was an SB3 ``save``: its ``data`` entry is unpickled by SB3's
+``load`` with cloudpickle, so a crafted file ran code. It is refused; ``convert_v1`` turns a
+file one trusts into format 2 (reading only its JSON and, through torch's ``weights_only``
+loader, its tensors — not ``data``). Saved atomically (temporary file, then rename).
 """
 
 from __future__ import annotations
 
+import io
 import json
+import pickle  # only for the error type of torch's weights_only loader
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,15 +32,17 @@ import torch
 
 from ...compiler import CompiledTask
 from ...env.actions import ActionSet
-from ..common.checkpoint import atomic_write
+from ...errors import ReactdslError
+from ..common.array_zip import ArrayZipError, read_array_zip, write_array_zip
 from ..common.task_hash import task_hash
 from ..dqn.double_dqn import DoubleDQN
+from ..dqn.model_state import ModelStateError, build_model, model_arrays, network_json
 
-FORMAT = 1
-ENTRY = "reactdsl/policy.json"
+FORMAT = 2
+V1_ENTRY = "reactdsl/policy.json"
 
 
-class PolicyError(ValueError):
+class PolicyError(ReactdslError, ValueError):
     """The policy file cannot be used (unreadable, wrong format, another task)."""
 
 
@@ -70,37 +78,108 @@ class Policy:
                 f"train again with 'reactdsl train {compiled.path}'")
 
     def save(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         meta = {"format": FORMAT, "task": {"name": self.task_name, "hash": self.task_hash},
                 "actions": self.actions.to_json(), "observation": self.observation,
-                "training": self.training}
-
-        def write(tmp: str) -> None:
-            self.model.save(tmp)
-            with zipfile.ZipFile(tmp, "a") as z:
-                z.writestr(ENTRY, json.dumps(meta, indent=1))
-
-        return atomic_write(path, write)
+                "network": network_json(self.model), "training": self.training}
+        arrays, _ = model_arrays(self.model)
+        return write_array_zip(path, {"policy": meta}, arrays)
 
     @classmethod
     def load(cls, path: str | Path, compiled: CompiledTask | None = None) -> Policy:
-        """Load a policy file; with ``compiled``, also check that it belongs to that task."""
+        """Load a policy file; with ``compiled``, also check that it belongs to that task.
+
+        Reads data only (JSON and ``.npy`` arrays); raises ``PolicyError`` for anything else,
+        a format-1 (SB3 pickle) file included."""
         path = Path(path)
         if not path.is_file():
             raise PolicyError(f"{path}: no such policy file")
+        _refuse_v1(path)
         try:
-            with zipfile.ZipFile(path) as z:
-                meta = json.loads(z.read(ENTRY))
-        except (zipfile.BadZipFile, KeyError, json.JSONDecodeError, OSError) as exc:
-            raise PolicyError(f"{path}: not a reactdsl policy file ({exc})") from None
+            docs, arrays = read_array_zip(path, ("policy",))
+        except ArrayZipError as exc:
+            raise PolicyError(f"not a reactdsl policy file: {exc}") from None
+        meta = docs["policy"]
         if meta.get("format") != FORMAT:
             raise PolicyError(f"{path}: policy format {meta.get('format')!r}, this reactdsl "
                               f"reads format {FORMAT}")
-        model = DoubleDQN.load(path, device="cpu")
-        model.policy.set_training_mode(False)
-        policy = cls(model, ActionSet.from_json(meta["actions"]), meta["task"]["name"],
-                     meta["task"]["hash"], meta["observation"], meta.get("training", {}))
+        try:
+            model = build_model(meta.get("network"), arrays)
+            actions = ActionSet.from_json(meta["actions"])
+            task = meta["task"]
+            name, digest = task["name"], task["hash"]
+            observation, training = meta["observation"], meta.get("training", {})
+            if not (isinstance(name, str) and isinstance(digest, str)
+                    and isinstance(observation, dict) and isinstance(training, dict)):
+                raise TypeError("task.name/task.hash must be strings, observation and "
+                                "training objects")
+        except ModelStateError as exc:
+            raise PolicyError(f"{path}: {exc}") from None
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise PolicyError(f"{path}: malformed policy.json ({type(exc).__name__}: {exc})"
+                              ) from None
+        if len(actions) != int(model.action_space.n):
+            raise PolicyError(f"{path}: {len(actions)} actions but the network has "
+                              f"{model.action_space.n} outputs")
+        policy = cls(model, actions, name, digest, observation, training)
         if compiled is not None:
             policy.check_task(compiled)
         return policy
+
+
+def _is_v1(path: Path) -> bool:
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = set(z.namelist())
+    except (zipfile.BadZipFile, OSError):
+        return False
+    return "data" in names or V1_ENTRY in names
+
+
+def _refuse_v1(path: Path) -> None:
+    if _is_v1(path):
+        raise PolicyError(
+            f"{path}: a format-1 policy or Stable-Baselines3 file (a pickle); it is not loaded "
+            f"because "
+            f"unpickling a file can run arbitrary code. If you made this file yourself or "
+            f"trust where it came from, convert it with 'reactdsl convert-policy {path}'; "
+            f"otherwise train again with 'reactdsl train'")
+
+
+def convert_v1(path: str | Path, out: str | Path) -> Path:
+    """Rewrite a trusted format-1 policy as format 2, without unpickling its ``data``.
+
+    Reads ``reactdsl/policy.json`` (JSON) and ``policy.pth`` through ``torch.load(...,
+    weights_only=True)`` (torch's restricted loader: tensors and plain containers only);
+    the network's width and blocks are read off the weight shapes."""
+    path, out = Path(path), Path(out)
+    try:
+        with zipfile.ZipFile(path) as z:
+            meta = json.loads(z.read(V1_ENTRY))
+            state = torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu",
+                               weights_only=True)
+        if not isinstance(meta, dict) or meta.get("format") != 1:
+            raise ValueError("reactdsl/policy.json is not a format-1 header")
+        trunk = sorted(k for k in state if k.startswith("q_net.q_net.trunk.")
+                       and k.endswith(".weight"))
+        first = state["q_net.q_net.trunk.0.weight"]
+        width, obs_dim = int(first.shape[0]), int(first.shape[1])
+        n_actions = int(state["q_net.q_net.head.advantage.weight"].shape[0])
+        cfg = meta.get("training", {}).get("config", {})
+        net = {"width": width, "blocks": (len(trunk) - 1) // 2,
+               "gamma": float(cfg.get("gamma", 0.95)),
+               "batch_size": int(cfg.get("batch_size", 320)),
+               "learning_rate": float(cfg.get("learning_rate", 1e-4)),
+               "max_grad_norm": float(cfg.get("max_grad_norm", 10.0)),
+               "seed": int(cfg.get("seed", 0)), "obs_dim": obs_dim, "n_actions": n_actions}
+        inf = np.full(obs_dim, np.inf, dtype=np.float32)
+        arrays = {f"policy.{k}": v.numpy() for k, v in state.items()}
+        arrays.update({"space.low": -inf, "space.high": inf})
+        model = build_model(net, arrays)
+        policy = Policy(model, ActionSet.from_json(meta["actions"]), meta["task"]["name"],
+                        meta["task"]["hash"], meta["observation"], meta.get("training", {}))
+    except (OSError, KeyError, TypeError, ValueError, AttributeError, RuntimeError,
+            zipfile.BadZipFile, json.JSONDecodeError, ModelStateError,
+            pickle.UnpicklingError) as exc:
+        raise PolicyError(f"{path}: cannot convert as a format-1 policy ({type(exc).__name__}:"
+                          f" {exc})") from None
+    return policy.save(out)

@@ -1,4 +1,4 @@
-"""The policy file: one SB3 zip with reactdsl's metadata; refuses another task."""
+"""The policy file: JSON + pickle-free arrays; refuses another task, old and crafted files."""
 
 from __future__ import annotations
 
@@ -69,7 +69,11 @@ def test_rejects_files_that_are_not_policies(tmp_path) -> None:
     bad = tmp_path / "x.zip"
     with zipfile.ZipFile(bad, "w") as z:
         z.writestr("data", "{}")
-    with pytest.raises(PolicyError, match="not a reactdsl policy"):
+    with pytest.raises(PolicyError, match="pickle"):
+        Policy.load(bad)
+    with zipfile.ZipFile(bad, "w") as z:
+        z.writestr("policy.json", "[1, 2]")
+    with pytest.raises(PolicyError, match="expected a JSON object"):
         Policy.load(bad)
     (tmp_path / "y.zip").write_text("garbage")
     with pytest.raises(PolicyError):
@@ -77,3 +81,45 @@ def test_rejects_files_that_are_not_policies(tmp_path) -> None:
     with pytest.raises(PolicyError, match="no such policy"):
         Policy.load(tmp_path / "missing.zip")
     shutil.rmtree(tmp_path)
+
+
+def test_file_holds_only_json_and_npy(lever, tmp_path) -> None:
+    path = _policy(lever).save(tmp_path / "policy.zip")
+    names = zipfile.ZipFile(path).namelist()
+    assert "policy.json" in names and "data" not in names
+    assert all(n == "policy.json" or (n.startswith("arrays/") and n.endswith(".npy"))
+               for n in names)
+
+
+def test_tampered_weights_are_refused(lever, tmp_path) -> None:
+    path = _policy(lever).save(tmp_path / "policy.zip")
+    bad = tmp_path / "bad.zip"
+    with zipfile.ZipFile(path) as src, zipfile.ZipFile(bad, "w") as dst:
+        for info in src.infolist():
+            if info.filename.endswith("head.value.bias.npy"):
+                continue  # a weight missing
+            dst.writestr(info, src.read(info))
+    with pytest.raises(PolicyError, match="missing"):
+        Policy.load(bad)
+
+
+def test_convert_v1_keeps_the_q_values(lever, tmp_path) -> None:
+    import json
+
+    from reactdsl.learn.policy.bundle import convert_v1
+
+    pol = _policy(lever)
+    old = tmp_path / "old.zip"
+    pol.model.save(old)  # what format 1 was: SB3's save plus reactdsl/policy.json
+    with zipfile.ZipFile(old, "a") as z:
+        z.writestr("reactdsl/policy.json", json.dumps({
+            "format": 1, "task": {"name": pol.task_name, "hash": pol.task_hash},
+            "actions": pol.actions.to_json(), "observation": pol.observation,
+            "training": {"config": {"seed": 3}}}))
+    with pytest.raises(PolicyError, match="convert-policy"):
+        Policy.load(old, lever)
+    new = convert_v1(old, tmp_path / "new.zip")
+    again = Policy.load(new, lever)
+    obs = np.random.default_rng(1).uniform(-1, 1, (4, again.model.observation_space.shape[0]))
+    np.testing.assert_array_equal(pol.q_values(obs.astype(np.float32)),
+                                  again.q_values(obs.astype(np.float32)))
