@@ -3,11 +3,24 @@
 Built on ``yaml.SafeLoader``'s composer, so no Python object is ever constructed from a tag.
 Each value and each mapping key gets its 1-based (line, column), keyed by its field path, so
 that later checks can point at the exact spot. Duplicate keys, non-string keys, alias
-expansion bombs and oversized files are rejected with a position.
+expansion bombs, strings that are not Unicode text (lone surrogates from ``"\ud800"``
+escapes) and oversized files are rejected with a position.
+
+Plain scalars are read with the YAML 1.2 core schema (YAML 1.2.2 §10.3.2), not PyYAML's
+YAML 1.1 rules. Core schema: ``null``/``Null``/``NULL``/``~``/empty are null;
+``true``/``True``/``TRUE`` and the three ``false`` spellings are booleans; ``[-+]?[0-9]+``
+is a decimal integer (leading zeros included: ``010`` is 10), ``0o[0-7]+`` octal and
+``0x[0-9a-fA-F]+`` hexadecimal integers;
+``[-+]?(.[0-9]+|[0-9]+(.[0-9]*)?)([eE][-+]?[0-9]+)?``, ``.inf``,
+``-.inf`` and ``.nan`` (each in three spellings) are floats; everything else is a string.
+So ``1:30`` (1.1: sexagesimal 90), ``yes``/``off`` (1.1: booleans), ``1_000`` and
+``2024-01-01`` (1.1: a date) are strings, and a number field holding one reports it.
 """
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,10 +79,17 @@ class _Builder:
 
     def scalar(self, node: yaml.ScalarNode, path: PathT) -> Any:
         try:
-            return _SCALAR_LOADER.construct_object(node)
+            value = _construct(node)
         except (yaml.YAMLError, ValueError, OverflowError):
-            self.problem(_mark(node), path, f"cannot read the value {node.value!r}")
-            return None
+            self.problem(_mark(node), path, f"cannot read the value {_short(node.value)}")
+            return _BAD
+        if isinstance(value, str) and _SURROGATE.search(value):
+            c = _SURROGATE.search(value).group()
+            self.problem(_mark(node), path, f"the string {_short(value)} holds a lone surrogate"
+                         f" (U+{ord(c):04X}), which is not Unicode text; write the character "
+                         f"itself or its \\U0001XXXX escape")
+            return _BAD
+        return value
 
     def build(self, node: yaml.Node, path: PathT, depth: int = 0) -> Any:
         self.count += 1
@@ -86,7 +106,8 @@ class _Builder:
                          "files; remove it")
             return None
         if isinstance(node, yaml.ScalarNode):
-            return self.scalar(node, path)
+            value = self.scalar(node, path)
+            return None if value is _BAD else value
         if isinstance(node, yaml.SequenceNode):
             return [self.build(child, (*path, i), depth + 1) for i, child in enumerate(node.value)]
         assert isinstance(node, yaml.MappingNode)
@@ -100,6 +121,8 @@ class _Builder:
                 self.problem(_mark(key_node), path, "mapping keys must be plain strings")
                 continue
             key = self.scalar(key_node, path)
+            if key is _BAD:
+                continue
             if not isinstance(key, str):
                 self.problem(_mark(key_node), path,
                              f"mapping key {key_node.value!r} must be a string; quote it")
@@ -124,6 +147,57 @@ class _TooDeep(_TooBig):
 
 
 _SCALAR_LOADER = yaml.SafeLoader("")
+_BAD = object()
+"""What ``_Builder.scalar`` returns for a value it reported as a problem."""
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
+def _short(value: str) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+class _CoreLoader(yaml.SafeLoader):
+    """``SafeLoader`` whose plain-scalar resolution is the YAML 1.2 core schema."""
+
+    yaml_implicit_resolvers: dict = {}
+
+
+_CORE = {
+    "null": r"null|Null|NULL|~|",
+    "bool": r"true|True|TRUE|false|False|FALSE",
+    "int": r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+",
+    "float": r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?"
+             r"|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)",
+}
+_CORE_RE = {tag: re.compile(f"(?:{rx})$") for tag, rx in _CORE.items()}
+for _tag in ("null", "bool", "int", "float"):  # int before float: "12" is an int
+    _CoreLoader.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}", _CORE_RE[_tag],
+                                      list("-+0123456789.~nNtTfF") + [""])
+_CoreLoader.add_implicit_resolver("tag:yaml.org,2002:merge", re.compile(r"<<$"), ["<"])
+
+
+def _construct(node: yaml.ScalarNode) -> Any:
+    """The value of a scalar under the core schema (also for explicit ``!!int`` etc.)."""
+    tag, v = node.tag.removeprefix(_YAML_TAG_PREFIX), node.value
+    if tag == "str":
+        return v
+    if tag in _CORE_RE and not _CORE_RE[tag].match(v):
+        raise ValueError(f"{v!r} is not a YAML 1.2 {tag}")
+    if tag == "null":
+        return None
+    if tag == "bool":
+        return v.lower() == "true"
+    if tag == "int":
+        if v.startswith(("0o", "0x")):
+            return int(v[2:], 8 if v[1] == "o" else 16)
+        return int(v, 10)
+    if tag == "float":
+        low = v.lower()
+        if low.endswith(".inf"):
+            return -math.inf if low.startswith("-") else math.inf
+        return math.nan if low == ".nan" else float(v)
+    return _SCALAR_LOADER.construct_object(node)  # !!timestamp, !!binary (explicit only)
 _YAML_TAG_PREFIX = "tag:yaml.org,2002:"
 _STANDARD_TAGS = frozenset(
     f"{_YAML_TAG_PREFIX}{t}"
@@ -162,6 +236,8 @@ def load_yaml(text: str | bytes, filename: str) -> Located:
                                       and len(text.encode("utf-8", "replace")) > MAX_FILE_BYTES):
         raise fail((1, 1), TOO_BIG)
     if isinstance(text, bytes):
+        if text.startswith((b"\xff\xfe\x00\x00", b"\x00\x00\xfe\xff")):
+            raise fail((1, 1), "file is UTF-32 text; save it as UTF-8")
         if text.startswith((b"\xff\xfe", b"\xfe\xff")):
             raise fail((1, 1), "file is UTF-16 text; save it as UTF-8")
         try:
@@ -175,7 +251,7 @@ def load_yaml(text: str | bytes, filename: str) -> Located:
         raise fail(_line_col(text, text.index("\x00")),
                    "file contains NUL bytes; is this a YAML task file?")
     try:
-        docs = list(yaml.compose_all(text, Loader=yaml.SafeLoader))
+        docs = list(yaml.compose_all(text, Loader=_CoreLoader))
     except yaml.MarkedYAMLError as exc:
         raise fail(*_yaml_error(exc)) from None
     except yaml.reader.ReaderError as exc:
