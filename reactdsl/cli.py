@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import signal
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
@@ -10,7 +13,13 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+try:  # recent typer vendors click; its usage errors are not click's classes
+    from typer._click.exceptions import ClickException
+except ImportError:  # pragma: no cover - older typer uses click itself
+    from click.exceptions import ClickException
+
 from . import __version__
+from .errors import ReactdslError
 from .files import atomic_write_text
 from .spec import SpecError, load_task
 
@@ -55,6 +64,44 @@ def report(exc: SpecError) -> None:
                   soft_wrap=True)
 
 
+def os_error(exc: OSError) -> str:
+    """``cannot write 'x': Permission denied`` from an ``OSError`` (no errno numbers)."""
+    what = exc.strerror or str(exc) or type(exc).__name__
+    names = [n for n in (exc.filename, exc.filename2) if n is not None]
+    return f"{what}: {' -> '.join(repr(str(n)) for n in names)}" if names else what
+
+
+@contextmanager
+def user_errors(file: Path | str | None) -> Iterator[None]:
+    """Bad input of any kind: a clear message and exit code 2, never a traceback.
+
+    ``SpecError``: every problem as ``file:line:col``; any other ``ReactdslError``: one line
+    ``FILE: error: message``; ``OSError`` (an output that cannot be written, a folder that is a
+    file): the operation, the reason and the path."""
+    where = f"{file}: " if file is not None else ""
+    try:
+        yield
+    except SpecError as exc:
+        report(exc)
+        raise typer.Exit(EXIT_INVALID) from None
+    except ReactdslError as exc:
+        err.print(f"{where}error: {exc}", markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INVALID) from None
+    except OSError as exc:
+        if isinstance(exc, ConnectionError):  # a cluster that is not there: callers decide
+            raise
+        err.print(f"{where}error: {os_error(exc)}", markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INVALID) from None
+
+
+def output_folder(option: str, path: Path | None) -> None:
+    """Refuse (exit 2) an output folder option that names an existing non-folder."""
+    if path is not None and path.exists() and not path.is_dir():
+        err.print(f"{option}: '{path}' is a file, not a folder; name a folder (it is created "
+                  f"if missing)", markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INVALID)
+
+
 @app.command()
 def validate(
     files: Annotated[list[Path], typer.Argument(help="Task files (YAML).", show_default=False)],
@@ -71,6 +118,10 @@ def validate(
             bad += 1
             report(exc)
             continue
+        except ReactdslError as exc:
+            bad += 1
+            err.print(f"{f}: error: {exc}", markup=False, soft_wrap=True)
+            continue
         if not quiet:
             out.print(f"{f}: ok", markup=False)
     if bad:
@@ -84,7 +135,8 @@ def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> Non
     from .spec.summary import summarize
 
     task = _load_or_exit(file)
-    s = summarize(task, file.resolve().parent)
+    with user_errors(file):
+        s = summarize(task, file.resolve().parent)
     table = Table(title=f"task '{s.name}' ({file})", title_justify="left")
     for col in ("part", "what", "DoF"):
         table.add_column(col)
@@ -108,20 +160,12 @@ def compile_(
         "--flag", help="C compiler flag (repeatable) [default: -O1].")] = None,
 ) -> None:
     """Compile a task: modes, constraints and their derivatives as a C shared library."""
-    from .codegen import CodegenError
     from .compiler import compile_task
-    from .graph.checks import CompileError
 
-    try:
-        with err.status("compiling", spinner="dots") as status:
-            done = compile_task(file, output, flags=flag or None,
-                                progress=lambda msg: status.update(f"{file}: {msg}"))
-    except SpecError as exc:
-        report(exc)
-        raise typer.Exit(EXIT_INVALID) from None
-    except (CompileError, CodegenError) as exc:
-        err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
-        raise typer.Exit(EXIT_INVALID) from None
+    output_folder("--output", output)
+    with user_errors(file), err.status("compiling", spinner="dots") as status:
+        done = compile_task(file, output, flags=flag or None,
+                            progress=lambda msg: status.update(f"{file}: {msg}"))
     lib = done.library
     rows = sum(c.rows for c in done.constraints.constraints.values() if not c.bounds)
     total = sum(done.timings_s.values())
@@ -148,8 +192,10 @@ def graph(
                   f"{', '.join(SUPPORTED)}", markup=False)
         raise typer.Exit(EXIT_INVALID)
     task = _load_or_exit(file)
-    g = expand(task)
-    render(g, output, f"{task.name}: {len(g.modes)} modes, {len(g.transitions)} transitions")
+    with user_errors(file):
+        g = expand(task)
+        render(g, output, f"{task.name}: {len(g.modes)} modes, {len(g.transitions)} "
+               f"transitions")
     out.print(f"wrote {output} ({len(g.modes)} modes, {len(g.transitions)} transitions, "
               f"start mode {g.start}, {len(g.goal)} goal mode(s))", markup=False)
     try:
@@ -159,11 +205,8 @@ def graph(
 
 
 def _load_or_exit(file: Path):
-    try:
+    with user_errors(file):
         return load_task(file)
-    except SpecError as exc:
-        report(exc)
-        raise typer.Exit(EXIT_INVALID) from None
 
 
 @app.command()
@@ -178,14 +221,18 @@ def schema(
 
     text = schema_text()
     if check:
-        current = output.read_text() if output.is_file() else ""
+        try:
+            current = output.read_text(encoding="utf-8") if output.is_file() else ""
+        except (OSError, UnicodeDecodeError):
+            current = ""
         if current != text:
             err.print(f"{output} is out of date; run 'reactdsl schema -o {output}'",
                       markup=False)
             raise typer.Exit(1)
         out.print(f"{output}: up to date", markup=False)
         return
-    atomic_write_text(output, text)
+    with user_errors(None):
+        atomic_write_text(output, text)
     out.print(f"wrote {output}", markup=False)
 
 
@@ -193,12 +240,27 @@ from . import cli_learning  # noqa: E402,F401  (registers train, run, evaluate)
 
 
 def main() -> None:
-    """Console entry point: no traceback reaches the user for bad input."""
+    """Console entry point: no traceback reaches the user for bad input or an interrupt.
+
+    Ctrl-C (SIGINT) anywhere, start-up included (``reactdsl/__init__`` installs a quiet
+    handler for the console script until this point), ends with one line and exit code 130."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        app()
-    except KeyboardInterrupt:
-        err.print("interrupted")
-        sys.exit(130)
+        rc = app(standalone_mode=False)
+    except (KeyboardInterrupt, typer.Abort):
+        _interrupted()
+    except ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    sys.exit(rc if isinstance(rc, int) else 0)
+
+
+def _interrupted() -> None:
+    try:
+        err.print("interrupted", markup=False)
+    except BaseException:  # noqa: BLE001 - a second Ctrl-C while printing
+        pass
+    sys.exit(130)
 
 
 if __name__ == "__main__":

@@ -11,9 +11,8 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from .cli import EXIT_INVALID, app, err, out, report
+from .cli import EXIT_INVALID, app, err, out, output_folder, user_errors
 from .files import atomic_write_text
-from .spec import SpecError
 
 
 class Executor(StrEnum):
@@ -23,25 +22,18 @@ class Executor(StrEnum):
 
 @contextmanager
 def _user_errors(file: Path):
-    """Bad input of any kind: a clear message and exit code 2, never a traceback."""
-    from .codegen import CodegenError
-    from .env.starts import NoValidState
-    from .graph.checks import CompileError
-    from .learn.policy import PolicyError
-    from .learn.start_file import StartFileError
-
+    """Bad input of any kind: a clear message and exit code 2, never a traceback; a Ray
+    cluster that is not there or a worker that died: exit code 1."""
     try:
-        yield
-    except SpecError as exc:
-        report(exc)
-        raise typer.Exit(EXIT_INVALID) from None
-    except (CompileError, CodegenError, PolicyError, StartFileError, NoValidState) as exc:
-        err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
-        raise typer.Exit(EXIT_INVALID) from None
+        with user_errors(file):
+            yield
+    except ConnectionError as exc:  # before OSError: no Ray cluster at that address
+        err.print(f"{file}: failed: {exc}", markup=False, soft_wrap=True)
+        raise typer.Exit(1) from None
     except ValueError as exc:  # data/checkpoint mismatches from the learning pipeline
         err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
         raise typer.Exit(EXIT_INVALID) from None
-    except (ConnectionError, RuntimeError) as exc:  # no Ray cluster there, a worker died
+    except RuntimeError as exc:  # a worker died
         err.print(f"{file}: failed: {exc}", markup=False, soft_wrap=True)
         raise typer.Exit(1) from None
 
@@ -92,6 +84,7 @@ def train(
         preset = replace(preset, episodes=episodes)
     if epochs is not None:
         preset = replace(preset, epochs=epochs)
+    output_folder("--output", output)
     with _user_errors(file):
         res = run_train(file, out_dir=output, quick=quick, seed=seed, workers=workers,
                         executor=executor.value, address=address, preset=preset,
@@ -137,14 +130,15 @@ def run(
             res = run_episode(env, decider, start=state, record=True)
     stem = f"run-{start.stem}" if start is not None else f"run-seed{seed}"
     traj_path = trajectory or policy.parent / f"{stem}.npz"
-    res.trajectory.save(traj_path, actions=np.array(res.actions, dtype=np.int64))
     names = [c.name for c in compiled.world.coordinates]
     robot = np.array([c.owner != "object" for c in compiled.world.coordinates])
     plot_path = plot or traj_path.with_suffix(".png")
     verdict = "goal reached" if res.success else "goal NOT reached"
-    plot_episode(plot_path, res.trajectory.t, res.trajectory.q, res.trajectory.mode, names,
-                 [m.label for m in compiled.graph.modes],
-                 f"{compiled.task.name}: {verdict} at t = {res.time_s:.1f} s", robot)
+    with _user_errors(file):
+        res.trajectory.save(traj_path, actions=np.array(res.actions, dtype=np.int64))
+        plot_episode(plot_path, res.trajectory.t, res.trajectory.q, res.trajectory.mode, names,
+                     [m.label for m in compiled.graph.modes],
+                     f"{compiled.task.name}: {verdict} at t = {res.time_s:.1f} s", robot)
     out.print(f"{verdict} after {res.time_s:.1f} s simulated, {res.decisions} decisions"
               f" (rollout {'on' if decider.config.enabled else 'off'}), "
               f"{res.back_and_forth} back-and-forth switches", markup=False)
@@ -180,7 +174,8 @@ def evaluate(
         ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers)
     s = ev.summary()
     path = output or policy.parent / f"evaluation-seed{seed}{'' if rollout else '-greedy'}.json"
-    atomic_write_text(path, json.dumps(ev.to_json(), indent=1) + "\n")
+    with _user_errors(file):
+        atomic_write_text(path, json.dumps(ev.to_json(), indent=1) + "\n")
     table = Table(title=f"{compiled.task.name}: {s['trials']} random starts, rollout "
                   f"{'on' if s['rollout'] else 'off'}", title_justify="left")
     table.add_column("measure")

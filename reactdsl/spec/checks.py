@@ -99,6 +99,11 @@ class Checker:
                 self.add((*p, "urdf", exc.field), str(exc))
                 continue
             self.n.urdf[r.name] = info
+            for name, uj in info.joints.items():
+                if uj.type in ("planar", "floating"):  # several coordinates: not expressible
+                    self.add((*p, "urdf", "path"), f"joint '{name}' of {info.path.name} is "
+                             f"{uj.type}; only revolute, continuous, prismatic and fixed joints "
+                             f"are supported (for a mobile base use 'base: {{joint: planar}}')")
             movable = info.movable_joints
             j = r.joints
             for k, name in enumerate(j.active or []):
@@ -247,6 +252,10 @@ class Checker:
                 self.add((*path, k, "mesh", "file"),
                          f"mesh file '{g.mesh.file}' not found in the task file's folder"
                          + (f"; did you mean '{near}'?" if near else ""))
+            else:
+                self.add((*path, k, "mesh"), "mesh geometry on objects and obstacles is not "
+                         "supported yet; approximate it with box, sphere, cylinder or capsule "
+                         "(robot links may use meshes in their URDF)")
 
     def obstacles(self) -> None:
         for i, ob in enumerate(self.t.obstacles):
