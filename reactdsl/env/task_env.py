@@ -31,10 +31,14 @@ from gymnasium import spaces
 
 from ..compiler import CompiledTask, compile_task
 from ..control.controller import Controller
+from ..sim import arguments
+from ..sim.arguments import ArgumentError
 from ..sim.obstacles import add_to_controller
 from ..sim.safety import violation
 from ..sim.simulator import Simulator
 from ..sim.state import State
+from ..spec.obstacle import Obstacle
+from ..world.assemble import World
 from .actions import ActionSet
 from .goal import GoalSet
 from .observation import ObservationMap
@@ -89,10 +93,10 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
+        options = self._check_options(options)
         super().reset(seed=seed)
-        options = options or {}
         if "state" in options:
-            state = options["state"].copy()
+            state = options["state"]
         elif self.starts == "any" and options.get("mode") is None:
             state = self.sampler.sample_any(self.np_random)
         else:
@@ -104,6 +108,26 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
         self.sim.world = self.world
         return self.observe(), self._info(0, 0, 0, np.inf)
 
+    def _check_options(self, options: Any) -> dict[str, Any]:
+        """``reset``'s options, checked: known keys, a valid state or mode, a World."""
+        if options is None:
+            return {}
+        if not isinstance(options, dict):
+            raise ArgumentError(f"options must be a dict, got {type(options).__name__}")
+        unknown = sorted(set(map(str, options)) - {"state", "mode", "world"})
+        if unknown:
+            raise ArgumentError(f"unknown reset option(s) {unknown}; expected 'state', 'mode'"
+                                f" or 'world'")
+        out = dict(options)
+        if "state" in out:
+            out["state"] = arguments.state(self.compiled, out["state"])
+        if out.get("mode") is not None:
+            out["mode"] = arguments.mode(self.compiled, out["mode"])
+        if "world" in out and not isinstance(out["world"], World):
+            raise ArgumentError(f"options['world'] must be a reactdsl World, got "
+                                f"{type(out['world']).__name__}")
+        return out
+
     def observe(self) -> np.ndarray:
         return self.obs_map(self.state)
 
@@ -112,7 +136,7 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
         sim = self.sim
         if sim is None:
             raise RuntimeError("call reset() first")
-        target = self.actions.target(int(action))
+        target = self.actions.target(arguments.integer("action", action, len(self.actions)))
         braked0, clipped0, switches0 = sim.events.braked, sim.events.clipped, \
             len(sim.events.switches)
         min_d = np.inf
@@ -144,6 +168,9 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
         ``reset`` returns to the task's obstacles."""
         if self.sim is None:
             raise RuntimeError("call reset() first")
+        if not isinstance(description, dict | Obstacle):
+            raise ArgumentError(f"obstacle must be a mapping in task-file syntax, got "
+                                f"{type(description).__name__}")
         self.sim.add_obstacle(description)
         self.world = self.sim.world
 

@@ -23,6 +23,7 @@ import numpy as np
 from ..compiler import CompiledTask
 from ..control.controller import Controller, StepResult
 from ..control.targets import ModeTarget, Target
+from . import arguments
 from .state import State
 from .tracking import holds
 
@@ -94,14 +95,17 @@ class Simulator:
         """Disturbance: ``obj`` is suddenly at rest in ``placement`` (its coordinates set to
         the placement's discrete value, or to ``q_object``) and the tracked mode follows."""
         world = self.compiled.world
-        spec = next(o for o in world.task.objects if o.name == obj)
+        spec = arguments.object_name(self.compiled, obj)
+        placement = arguments.placement(spec, placement)
         idx = [i for i, c in enumerate(world.coordinates) if c.owner_name == obj
                and c.owner == "object"]
         pl = spec.placements[placement]
         if q_object is None:
             if pl.kind != "q":
-                raise ValueError(f"placement '{placement}' is not discrete: give q_object")
+                raise arguments.ArgumentError(f"placement '{placement}' is not discrete: "
+                                              f"give q_object")
             q_object = np.asarray(pl.q, dtype=float)
+        q_object = arguments.vector("q_object", q_object, len(idx))
         self.state.q[idx] = q_object
         self.state.qd[idx] = 0.0
         states = dict(self.compiled.graph.modes[self.state.mode].states)
@@ -113,9 +117,13 @@ class Simulator:
 
     def set_state(self, q: np.ndarray | None = None, qd: np.ndarray | None = None,
                   t: float | None = None) -> None:
+        nq = self.compiled.world.nq  # all checked before anything is set
+        q = None if q is None else arguments.vector("q", q, nq)
+        qd = None if qd is None else arguments.vector("qd", qd, nq)
+        t = None if t is None else arguments.scalar("t", t, minimum=0.0)
         if q is not None:
-            self.state.q = np.asarray(q, dtype=float).copy()
+            self.state.q = q
         if qd is not None:
-            self.state.qd = np.asarray(qd, dtype=float).copy()
+            self.state.qd = qd
         if t is not None:
-            self.state.t = float(t)
+            self.state.t = t
