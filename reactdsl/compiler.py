@@ -21,7 +21,8 @@ from pathlib import Path
 import casadi as ca
 
 from . import __version__
-from .codegen import Library, build_library, sanitize_file_stem
+from .codegen import Library, build_library
+from .codegen.names import task_folder_name
 from .files import atomic_write_text
 from .graph.checks import check_graph, check_loops, check_selectors
 from .graph.collision_pairs import CollisionPlan, plan
@@ -98,7 +99,7 @@ def _functions(sw: SymbolicWorld, graph: ModeGraph, lib: ConstraintLibrary
 
 
 def default_output(task: TaskSpec) -> Path:
-    return Path("build") / sanitize_file_stem(task.name, prefix="task")
+    return Path("build") / task_folder_name(task.name)
 
 
 def compile_task(path: str | Path, out_dir: str | Path | None = None, *,

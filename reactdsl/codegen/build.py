@@ -35,6 +35,7 @@ from .compiled_function import CompiledFunction
 from .compiler import Compiler
 from .errors import CodegenError
 from .library import Library, StaleLibrary, _dlclose
+from .lock import build_lock, clean_stale
 from .manifest import FunctionEntry, Manifest, write_atomic
 from .names import sanitize_file_stem, unique_c_names
 from .source import generate_c
@@ -95,6 +96,18 @@ def build_library(
 
     dest = Path(out_dir) if out_dir is not None else (
         Path(cache_root) if cache_root is not None else default_cache_root()) / key
+    lock = dest / ".lock" if out_dir is not None else dest.parent / f".lock-{key[:24]}"
+    with build_lock(lock, say):
+        clean_stale(dest if out_dir is not None else dest.parent)
+        return _open_or_build(functions, name, key, key_parts, dest, out_dir is not None,
+                              compiler, named, source, timings, say)
+
+
+def _open_or_build(functions: Functions | Callable[[], Functions], name: str, key: str,
+                   key_parts: KeyParts | None, dest: Path, explicit: bool, compiler: Compiler,
+                   named: list[tuple[str, str, ca.Function]] | None, source: str | None,
+                   timings: dict[str, float], say: Progress) -> Library:
+    """The library at ``dest`` if it is valid, else built and published there (locked)."""
     t1 = time.perf_counter()
     try:
         lib = Library.open(dest, key)
@@ -116,13 +129,14 @@ def build_library(
 
     dest.parent.mkdir(parents=True, exist_ok=True)
     stem = sanitize_file_stem(name)
-    tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:12]}-", dir=dest.parent
-                                if out_dir is None else _mkdir(dest)))
+    # the pid in the name lets a later build tell a killed build's folder (clean_stale)
+    tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:12]}-p{os.getpid()}-", dir=dest.parent
+                                if not explicit else _mkdir(dest)))
     os.chmod(tmp, 0o755)
     try:
         manifest = _compile_into(tmp, stem, key, key_parts is None, name, source, named,
                                  compiler, say, timings)
-        lib = _publish(tmp, dest, manifest, key, in_cache=out_dir is None)
+        lib = _publish(tmp, dest, manifest, key, in_cache=not explicit)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     lib.timings_s = timings
@@ -206,7 +220,7 @@ def _publish(tmp: Path, dest: Path, manifest: Manifest, key: str, in_cache: bool
                 lib.from_cache = False
                 return lib
             except StaleLibrary:
-                trash = dest.with_name(f".trash-{key[:12]}-{os.getpid()}-{os.urandom(4).hex()}")
+                trash = dest.with_name(f".trash-{key[:12]}-p{os.getpid()}-{os.urandom(4).hex()}")
                 try:
                     os.rename(dest, trash)
                 except OSError:

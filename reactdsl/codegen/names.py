@@ -132,3 +132,17 @@ def sanitize_file_stem(name: str, prefix: str = "lib") -> str:
     if len(stem) > MAX_FILE_STEM:
         stem = stem[: MAX_FILE_STEM - 9].rstrip("_-") + "_" + _short_hash(name)
     return stem
+
+
+def task_folder_name(name: str) -> str:
+    """The build folder's name for task ``name``: :func:`sanitize_file_stem`, plus ``-`` and
+    8 hex digits of the name's sha256 whenever sanitising changed it, so that distinct tasks
+    never share a folder (``lever`` → ``lever``; ``lever_``, ``lever-``, ``lever ü`` → three
+    other folders). A name that already ends like that (``x-0123abcd``) gets one too, so it
+    cannot meet a sanitised one."""
+    stem = sanitize_file_stem(name, prefix="task")
+    plain = stem == name and not _HASHED.search(name)
+    return stem if plain else f"{stem}-{_short_hash(name)}"
+
+
+_HASHED = re.compile(r"-[0-9a-f]{8}$")

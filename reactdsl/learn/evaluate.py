@@ -69,7 +69,12 @@ class Evaluation:
 _WORKER: dict[str, Any] = {}
 
 
-def _init(task: str, policy: str, build_dir: str | None, rollout: RolloutConfig) -> None:
+def _init(task: str, policy: str, build_dir: str | None, rollout: RolloutConfig,
+          parent: int | None = None) -> None:
+    if parent is not None:  # a worker process: it ends with the driver, SIGKILL included
+        from .data.executors import die_with_parent
+
+        die_with_parent(parent)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import torch
 
@@ -117,7 +122,8 @@ def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: i
                 advance(results[-1])
         else:
             with ProcessPoolExecutor(n_workers, mp_context=get_context("spawn"),
-                                     initializer=_init, initargs=args) as pool:
+                                     initializer=_init, initargs=(*args, os.getpid())
+                                     ) as pool:
                 for res in pool.map(_trial, jobs):
                     results.append(res)
                     advance(res)

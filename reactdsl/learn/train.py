@@ -113,7 +113,8 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
     generate(task, out / "data", gen, actions, workers=workers, executor=executor,
              address=address, build_dir=build_dir, progress=progress)
     data, meta = load_dataset(out / "data")
-    data_s = time.perf_counter() - t0
+    # a resumed run reports the whole run: every generation run's wall time (data/meta.json)
+    data_s = float(meta.get("wall_s") or time.perf_counter() - t0)
     cfg = OfflineConfig.from_spec(learning, seed=seed, **chosen.training_overrides())
     obs_map = ObservationMap(compiled, learning.horizon_s)
     say(f"training: {len(data)} transitions, {cfg.epochs} epochs of batch {cfg.batch_size} "
@@ -124,7 +125,8 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
                                n_actions=len(actions), checkpoint_dir=out / "checkpoints",
                                resume=True, log_dir=out / "logs", tensorboard=tensorboard,
                                callback=callback)
-    train_s = time.perf_counter() - t1
+    # every epoch's time, those of earlier (interrupted) runs included (checkpoint history)
+    train_s = sum(h.seconds for h in result.history) or time.perf_counter() - t1
     final_loss = result.history[-1].loss if result.history else float("nan")
     policy = Policy(result.model, actions, compiled.task.name, task_hash(compiled),
                     obs_map.to_json(),

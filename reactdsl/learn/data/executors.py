@@ -14,7 +14,11 @@ Shards arrive in completion order; their content does not depend on it (``episod
 Local: ``concurrent.futures.ProcessPoolExecutor`` with the "spawn" context (a forked copy of
 a driver with live ctypes/OpenMP state is not safe). Workers ignore SIGINT, so Ctrl-C
 reaches the driver only, which then terminates them; a worker killed from outside breaks the
-pool, reported as ``RuntimeError`` (the finished shards are kept).
+pool, reported as ``RuntimeError`` (the finished shards are kept). Workers die with the
+driver whatever ends it, SIGKILL included: on Linux the kernel sends them SIGKILL when it
+exits (``prctl(PR_SET_PDEATHSIG)``), and everywhere a watchdog thread exits a worker whose
+parent process is gone (within ``WATCHDOG_S``); multiprocessing's resource tracker then sees
+its pipe close and exits too.
 
 Ray: actors with one CPU each, ``max_restarts``/``max_task_retries`` so that a lost node's
 shard is redone elsewhere (a shard is deterministic, so a retry gives the same data). Results
@@ -29,10 +33,13 @@ OpenMP threads inside each would only compete for the same cores.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import multiprocessing as mp
 import os
 import signal
 import sys
+import threading
+import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -48,6 +55,9 @@ from .episodes import EpisodeArrays, run_episode
 
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 """Environment variables set to 1 in the workers."""
+
+WATCHDOG_S = 1.0
+"""How often a local worker checks that its driver is still alive (s)."""
 
 RAY_MAX_RESTARTS = 2
 """Restarts of a dead Ray actor (and retries of its shard) before the run fails."""
@@ -112,9 +122,31 @@ _WORKER: ShardWorker | None = None
 _QUEUE: Any = None
 
 
-def _init_local_worker(spec: WorkerSpec, queue: Any) -> None:
+def die_with_parent(parent: int) -> None:
+    """End this process when ``parent`` ends, however it ends (SIGKILL included)."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):
+            pass  # the watchdog below still applies
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent:  # re-parented: the driver is gone
+                os._exit(1)
+            time.sleep(WATCHDOG_S)
+
+    if os.getppid() != parent:  # the driver died before we got here
+        os._exit(1)
+    threading.Thread(target=watch, name="reactdsl-parent-watchdog", daemon=True).start()
+
+
+def _init_local_worker(spec: WorkerSpec, queue: Any, parent: int | None = None) -> None:
     """Pool initializer: runs once in each worker process."""
     global _WORKER, _QUEUE
+    if parent is not None:
+        die_with_parent(parent)
     # Ctrl-C is the driver's to handle: it terminates the workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _single_threaded()
@@ -166,7 +198,8 @@ def run_local(spec: WorkerSpec, shards: Sequence[int], workers: int) -> Iterator
     n = max(1, min(workers, len(shards)))
     with _thread_vars_for_children():
         pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx,
-                                   initializer=_init_local_worker, initargs=(spec, queue))
+                                   initializer=_init_local_worker,
+                                   initargs=(spec, queue, os.getpid()))
         # submitted in shard order, so that shards finish roughly in order (an interruption
         # leaves a prefix plus a few); the workers are spawned during these submits
         futures: dict[Future[EpisodeArrays], int] = {
