@@ -96,7 +96,14 @@ def user_errors(file: Path | str | None) -> Iterator[None]:
 
 def output_folder(option: str, path: Path | None) -> None:
     """Refuse (exit 2) an output folder option that names an existing non-folder."""
-    if path is not None and path.exists() and not path.is_dir():
+    if path is None:
+        return
+    try:
+        not_a_folder = path.exists() and not path.is_dir()
+    except OSError as exc:  # a name too long, a loop of links
+        err.print(f"{option}: {os_error(exc)}", markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INVALID) from None
+    if not_a_folder:
         err.print(f"{option}: '{path}' is a file, not a folder; name a folder (it is created "
                   f"if missing)", markup=False, soft_wrap=True)
         raise typer.Exit(EXIT_INVALID)

@@ -27,6 +27,8 @@ def _user_errors(file: Path):
     try:
         with user_errors(file):
             yield
+    except (typer.Exit, typer.Abort):  # RuntimeErrors in recent typer: not a worker's death
+        raise
     except ConnectionError as exc:  # before OSError: no Ray cluster at that address
         err.print(f"{file}: failed: {exc}", markup=False, soft_wrap=True)
         raise typer.Exit(1) from None
@@ -119,8 +121,9 @@ def run(
     from .viz.trajectory import plot_episode
 
     with _user_errors(file):
+        pol = Policy.load(policy)  # a bad policy file fails before the compile
         compiled = compile_task(file)
-        pol = Policy.load(policy, compiled)
+        pol.check_task(compiled)
         env = TaskEnv(compiled, actions=pol.actions)
         state = load_start(start, compiled) if start is not None else \
             env.sampler.sample(np.random.default_rng([seed, 0]))
@@ -166,9 +169,10 @@ def evaluate(
     """Success rate and execution time from random valid starts (60 s limit by default)."""
     from .compiler import compile_task
     from .learn.evaluate import evaluate as run_evaluate
-    from .learn.policy import RolloutConfig
+    from .learn.policy import Policy, RolloutConfig
 
     with _user_errors(file):
+        Policy.load(policy)  # a bad policy file fails before the compile
         compiled = compile_task(file)
         cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout)
         ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers)

@@ -13,15 +13,17 @@ the mode's equality rows first, so a hand-written start need not be exact.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..compiler import CompiledTask
 from ..errors import ReactdslError
 from ..graph.checks import nominal_start
 from ..sim.state import State
+from ..spec.errors import SpecError
+from ..spec.yaml_loader import load_yaml
 
 
 class StartFileError(ReactdslError, ValueError):
@@ -30,10 +32,15 @@ class StartFileError(ReactdslError, ValueError):
 
 def load_start(path: str | Path, compiled: CompiledTask) -> State:
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise StartFileError(f"{path}: cannot read a start state: {exc}") from None
+    try:  # read like task files: YAML 1.2 core schema, problems with their position
+        raw = path.read_bytes()
+        blank = not any(s.strip() and not s.lstrip().startswith(b"#") for s in raw.splitlines())
+        data = {} if blank else load_yaml(raw, str(path)).data
+    except OSError as exc:
+        raise StartFileError(f"{path}: cannot read a start state: {exc.strerror or exc}"
+                             ) from None
+    except SpecError as exc:
+        raise StartFileError(exc.problems[0].format()) from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -67,8 +74,10 @@ def load_start(path: str | Path, compiled: CompiledTask) -> State:
                 names = ", ".join(c.name for c in world.coordinates)
                 raise StartFileError(f"{path}: {key}.{name}: no such coordinate; the task's "
                                      f"coordinates are: {names}") from None
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise StartFileError(f"{path}: {key}.{name}: expected a number, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not math.isfinite(value):
+                raise StartFileError(f"{path}: {key}.{name}: expected a finite number, got "
+                                     f"{value!r}")
             vec[i] = float(value)
     from ..env.starts import StartSampler
 

@@ -94,8 +94,8 @@ def read_array_zip(path: str | Path, documents: Iterable[str]
                                         f"{ARRAY_DIR}*.npy)")
     except ArrayZipError:
         raise
-    except (zipfile.BadZipFile, OSError, EOFError, UnicodeDecodeError, ValueError,
-            NotImplementedError, RuntimeError) as exc:
+    except Exception as exc:  # noqa: BLE001 - zipfile/json/numpy on a damaged file: any error
+        # (BadZipFile, NotImplementedError for odd versions, struct.error, EOFError, ...)
         raise ArrayZipError(f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
     missing = sorted(set(wanted.values()) - set(docs))
     if missing:

@@ -130,7 +130,7 @@ def _is_v1(path: Path) -> bool:
     try:
         with zipfile.ZipFile(path) as z:
             names = set(z.namelist())
-    except (zipfile.BadZipFile, OSError):
+    except Exception:  # noqa: BLE001 - any damage: read_array_zip says what is wrong
         return False
     return "data" in names or V1_ENTRY in names
 
