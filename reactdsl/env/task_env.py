@@ -16,7 +16,9 @@ every controller at once). Resets draw a valid random state in the start mode
 (``starts="start"``) or in a random mode (``starts="any"``, for offline data);
 ``reset(options={"state": State})`` starts from a given state instead, and
 ``options={"world": World}`` avoids that world's obstacles (a rollout copy mirroring an env
-with run-time obstacles). Registered as ``reactdsl/Task-v0``:
+with run-time obstacles). Arguments are checked (``sim.arguments``): an action is a Python or
+NumPy integer in range, never a float, bool or string; states, modes, options and obstacles are
+refused with a ``ValueError`` before anything changes. Registered as ``reactdsl/Task-v0``:
 ``gymnasium.make("reactdsl/Task-v0", task="tasks/lever.yaml")``.
 """
 
