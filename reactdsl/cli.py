@@ -119,7 +119,10 @@ def compile_(
     except SpecError as exc:
         report(exc)
         raise typer.Exit(EXIT_INVALID) from None
-    except (CompileError, CodegenError) as exc:
+    except CompileError as exc:
+        err.print(exc.format(file), markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INVALID) from None
+    except CodegenError as exc:
         err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
         raise typer.Exit(EXIT_INVALID) from None
     lib = done.library
@@ -155,7 +158,7 @@ def graph(
     try:
         check_graph(g)
     except CompileError as exc:
-        err.print(f"{file}: warning: {exc}", markup=False, soft_wrap=True)
+        err.print(f"{file}: warning: {exc.locate(task)}", markup=False, soft_wrap=True)
 
 
 def _load_or_exit(file: Path):

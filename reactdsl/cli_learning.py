@@ -35,7 +35,10 @@ def _user_errors(file: Path):
     except SpecError as exc:
         report(exc)
         raise typer.Exit(EXIT_INVALID) from None
-    except (CompileError, CodegenError, PolicyError, StartFileError, NoValidState) as exc:
+    except CompileError as exc:
+        err.print(exc.format(file), markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INVALID) from None
+    except (CodegenError, PolicyError, StartFileError, NoValidState) as exc:
         err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
         raise typer.Exit(EXIT_INVALID) from None
     except ValueError as exc:  # data/checkpoint mismatches from the learning pipeline

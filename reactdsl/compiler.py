@@ -23,7 +23,7 @@ import casadi as ca
 from . import __version__
 from .codegen import Library, build_library, sanitize_file_stem
 from .files import atomic_write_text
-from .graph.checks import check_graph, check_loops, check_selectors
+from .graph.checks import CompileError, check_graph, check_loops, check_selectors
 from .graph.collision_pairs import CollisionPlan, plan
 from .graph.derivatives import derivative_function, stack_expr
 from .graph.export import graph_json
@@ -123,17 +123,20 @@ def compile_task(path: str | Path, out_dir: str | Path | None = None, *,
     say("assembling the world (URDFs, geometry)")
     world = assemble(task, task_dir)
     mark("assemble")
-    say("expanding modes")
-    graph = expand(task)
-    check_graph(graph)
-    mark("modes")
-    say("building constraints")
-    sw = SymbolicWorld(world)
-    lib = build_constraints(sw, graph)
-    check_selectors(sw, graph)
-    check_loops(sw, lib)
-    collisions = plan(world)
-    mark("constraints")
+    try:
+        say("expanding modes")
+        graph = expand(task)
+        check_graph(graph)
+        mark("modes")
+        say("building constraints")
+        sw = SymbolicWorld(world)
+        lib = build_constraints(sw, graph)
+        check_selectors(sw, graph)
+        check_loops(sw, lib)
+        collisions = plan(world)
+        mark("constraints")
+    except CompileError as exc:
+        raise exc.locate(task) from None
     folder = Path(out_dir) if out_dir is not None else default_output(task)
     library = build_library(lambda: _functions(sw, graph, lib), name=task.name,
                             key_parts=key_parts(task, task_dir), out_dir=folder, flags=flags,

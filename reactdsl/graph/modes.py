@@ -18,9 +18,8 @@ from collections import deque
 from dataclasses import dataclass, field
 
 from ..spec.grasp import Grasp
+from ..spec.rules import HELD
 from ..spec.task import TaskSpec
-
-HELD = "held"
 
 State = str | frozenset[str]
 """A placement name, or the frozenset of grasp labels holding the object."""

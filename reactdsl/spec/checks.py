@@ -11,12 +11,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import PathT, did_you_mean
-from .objects import ObjectSpec
+from .objects import FREE_COORDINATES, ObjectSpec
+from .rules import HELD
 from .task import TaskSpec
 from .urdf import UrdfError, UrdfInfo, near_file, read, resolve
 
 Issue = tuple[PathT, str]
-HELD = "held"
 
 
 @dataclass
@@ -44,6 +44,8 @@ class Checker:
         self.n = Names()
         self.issues: list[Issue] = []
         self.moving: set[str] = set()
+        self.carried: dict[str, str] = {}
+        """Frames fixed on a robot link -> that 'robot/link' (or 'robot/gripper')."""
 
     def add(self, path: PathT, msg: str) -> None:
         self.issues.append((path, msg))
@@ -132,16 +134,29 @@ class Checker:
                              + did_you_mean(g.frame, info.links))
 
     # frames --------------------------------------------------------------------------
-    def _frame_parent(self, name: str, path: PathT) -> None:
+    def _frame_parent(self, name: str, path: PathT, what: str = "") -> None:
+        """A world frame: 'world' or a frame not fixed on a robot link; ``what`` names the
+        entry for the message when the frame rides a robot."""
         if name != "world" and name not in self.n.frames:
+            hint = ""
+            if "/" in name or name in self.n.objects:
+                hint = ("; objects and robot links cannot be used here, only 'world' and "
+                        "frames from 'frames' that are not fixed on a robot")
             self.add(path, f"unknown frame '{name}'"
-                     + did_you_mean(name, self.n.frames | {"world"}))
+                     + (hint or did_you_mean(name, self.n.frames | {"world"})))
+        elif name in self.carried and what:
+            self.add(path, f"frame '{name}' is fixed on robot link '{self.carried[name]}'; "
+                     f"{what} needs a frame in the world ('world' or a frame whose parents "
+                     "are not robot links)")
 
     def frames(self) -> None:
         parents = {f.name: f.parent for f in self.t.frames if f.name != "world"}
         reported: set[str] = set()
         for i, f in enumerate(self.t.frames):
-            self._frame_parent(f.parent, ("frames", i, "parent"))
+            if "/" in f.parent:
+                self._link_parent(f.parent, ("frames", i, "parent"))
+            else:
+                self._frame_parent(f.parent, ("frames", i, "parent"))
             if f.name == "world" or f.name in reported:
                 continue
             chain, cur = [f.name], f.parent
@@ -160,6 +175,30 @@ class Checker:
                     self.moving.add(f.name)
                     break
                 cur = next((g for g in self.t.frames if g.name == cur.parent), None)
+        for i, f in enumerate(self.t.frames):
+            chain, cur = {f.name}, f.parent
+            while cur in parents and cur not in chain:
+                chain.add(cur)
+                cur = parents[cur]
+            if "/" not in cur:
+                continue
+            self.carried[f.name] = cur
+            if f.motion is not None and (f.motion.linear or f.motion.angular):
+                self.add(("frames", i, "motion"), f"frame '{f.name}' is fixed on robot link "
+                         f"'{cur}' and moves with it; it cannot have a motion of its own")
+
+    def _link_parent(self, ref: str, path: PathT) -> None:
+        """A frame's parent with a '/': a link or gripper of a robot."""
+        head = ref.split("/", 1)[0]
+        if head in self.n.robots:
+            self.ref(ref, path)
+        elif head in self.n.objects:
+            self.add(path, f"'{ref}' is on object '{head}'; frames can be fixed on robot links "
+                     "and grippers only: give the object a handle there instead")
+        else:
+            self.add(path, f"'{ref}' is not a robot link or gripper; a frame's parent is "
+                     "'world', another frame, or 'robot/link'"
+                     + did_you_mean(head, self.n.robots))
 
     # objects -------------------------------------------------------------------------
     def objects(self) -> None:
@@ -167,7 +206,7 @@ class Checker:
             p: PathT = ("objects", i)
             self._unique(o.handles, (*p, "handles"), "handle")
             self._meshes(o.geometry, (*p, "geometry"))
-            self._frame_parent(o.joint.parent, (*p, "joint", "parent"))
+            self._frame_parent(o.joint.parent, (*p, "joint", "parent"), "an object's joint")
             if o.joint.parent in self.moving:
                 self.add((*p, "joint", "parent"), f"frame '{o.joint.parent}' moves; attach the "
                          "object to a static frame and ride the moving one with a 'surface' "
@@ -200,7 +239,7 @@ class Checker:
                     self.add((*pp, pl.kind), f"'{pl.kind}' placements are for free objects; "
                              f"a {o.joint.type} object uses 'q'")
                 elif pl.kind == "surface":
-                    self._frame_parent(pl.surface, (*pp, "surface"))
+                    self._frame_parent(pl.surface, (*pp, "surface"), "a surface placement")
 
     def grasps(self) -> None:
         labels: set[str] = set()
@@ -251,7 +290,7 @@ class Checker:
     def obstacles(self) -> None:
         for i, ob in enumerate(self.t.obstacles):
             self._meshes(ob.geometry, ("obstacles", i, "geometry"))
-            self._frame_parent(ob.parent, ("obstacles", i, "parent"))
+            self._frame_parent(ob.parent, ("obstacles", i, "parent"), "an obstacle")
 
     # references ----------------------------------------------------------------------
     def ref(self, ref: str, path: PathT, *, whole_robot: bool = False, joint: bool = False
@@ -326,7 +365,7 @@ class Checker:
                         if (active is None or j in active) and j not in r.joints.locked]
         for o in self.t.objects:
             if o.joint.type == "free":
-                out += [f"{o.name}/{a}" for a in ("x", "y", "z", "roll", "pitch", "yaw")]
+                out += [f"{o.name}/{a}" for a in FREE_COORDINATES]
             elif o.joint.dof == 1:
                 out.append(o.name)
         return out
@@ -386,6 +425,54 @@ class Checker:
             self.ref(lp.b, ("loops", i, "b"))
             if lp.a == lp.b:
                 self.add(("loops", i, "b"), "a loop closes two different frames; a = b here")
+                continue
+            ba, bb = self.rigid_body(lp.a), self.rigid_body(lp.b)
+            if ba is not None and ba == bb:
+                self.add(("loops", i, "b"), f"'{lp.a}' and '{lp.b}' are both on {ba}, one rigid "
+                         "body, so the loop is always closed or can never close; a loop joins "
+                         "frames on two different bodies (two arms' tools, a link and a fixed "
+                         "frame): remove it or move one end to another body")
+
+    def rigid_body(self, ref: str, depth: int = 0) -> str | None:
+        """The rigid body a reference is fixed on, described for messages ('the world', "link
+        'wrist_3_link' of robot 'arm'", "object 'lever'", "moving frame 'belt'"); None when a
+        name is unknown (reported elsewhere). Robot links joined by joints that are not in q
+        (fixed, locked or inactive) are one body; a fixed robot base is the world."""
+        if depth > 64:
+            return None
+        if ref == "world":
+            return "the world"
+        head, _, tail = ref.partition("/")
+        frames = {f.name: f for f in self.t.frames}
+        if not tail and ref in frames:
+            f = frames[ref]
+            if f.motion is not None and (f.motion.linear or f.motion.angular):
+                return f"moving frame '{ref}'"
+            return self.rigid_body(f.parent, depth + 1)
+        obstacle = next((ob for ob in self.t.obstacles if ob.name == ref), None)
+        if obstacle is not None:
+            return self.rigid_body(obstacle.parent, depth + 1)
+        if head in self.n.objects:
+            o = self.n.objects[head]
+            return f"object '{head}'" if o.joint.dof > 0 else self.rigid_body(o.joint.parent,
+                                                                                depth + 1)
+        r = next((r for r in self.t.robots if r.name == head), None)
+        info = self.n.urdf.get(head)
+        if r is None or info is None or not tail:
+            return None
+        link = next((g.frame for g in r.grippers if g.name == tail), tail)
+        kept = {j.split("/", 1)[1] for j in self.coordinates() if j.startswith(f"{head}/")}
+        by_child = {j.child: j for j in info.joints.values()}
+        seen: set[str] = set()
+        while link in by_child and link not in seen:
+            seen.add(link)
+            j = by_child[link]
+            if j.name in kept:
+                return f"link '{link}' of robot '{head}'"
+            link = j.parent
+        if r.base.joint == "planar":
+            return f"link '{link}' of robot '{head}' (its mobile base)"
+        return "the world"
 
     def collision(self) -> None:
         for key in ("exclude", "include"):

@@ -7,13 +7,17 @@ A frame F with parent P, rest pose T0 = (p0, R0) and motion has, at time t (s),
 both in P's coordinates: ``linear.velocity`` v (m/s) translates the frame, and ``angular``
 rotates it at rate ω (rad/s) about the axis a through ``angular.center`` (a point in P,
 default p0), which moves the origin too. Both may be given; they compose as written.
+
+A frame whose parent is a robot link or gripper (``arm/wrist_3_link``), or a frame on such a
+frame, is fixed on that link and moves with the robot's joints: a wrist camera, a tool point.
+It has no ``motion`` of its own.
 """
 
 from __future__ import annotations
 
 from pydantic import Field
 
-from .common import Axis, Float, Name, PoseFields, Strict, Vec3
+from .common import Axis, Float, Name, PoseFields, Ref, Strict, Vec3
 
 
 class LinearMotion(Strict):
@@ -41,5 +45,6 @@ class FrameSpec(PoseFields):
     """A named frame. Surfaces for placements are frames whose z axis is the normal."""
 
     name: Name
-    parent: str = Field(default="world", description="'world' or another frame.")
+    parent: Ref = Field(default="world", description="'world', another frame, or a robot "
+                        "link or gripper ('robot/link'): the frame is then fixed on that link.")
     motion: Motion | None = None

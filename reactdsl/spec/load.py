@@ -269,6 +269,7 @@ def load_text(text: str | bytes, filename: str, task_dir: Path) -> TaskSpec:
     ]
     if problems:
         raise SpecError(problems)
+    task._source = (filename, located)
     return task
 
 

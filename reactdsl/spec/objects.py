@@ -18,6 +18,9 @@ from .geometry import Geometry
 
 DOF = {"free": 6, "revolute": 1, "prismatic": 1, "fixed": 0}
 
+FREE_COORDINATES = ("x", "y", "z", "yaw", "pitch", "roll")
+"""The six coordinates of a free object in q, in this order (m, m, m, rad, rad, rad)."""
+
 
 class ObjectJoint(PoseFields):
     """How the object is attached to its parent frame, at the inline pose."""

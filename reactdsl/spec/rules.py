@@ -6,6 +6,9 @@ from pydantic import Field
 
 from .common import Strict
 
+HELD = "held"
+"""The state word that means 'in any grasp' in mode conditions; no placement may use it."""
+
 
 class Rules(Strict):
     """``max_held``: at most this many objects grasped at once (``null``: no limit). A gripper

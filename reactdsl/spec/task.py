@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, PrivateAttr
 
 from .collision import CollisionSpec
 from .common import Name, Strict
 from .constraints import ConstraintSpec
 from .controller import ControllerSpec
+from .errors import PathT
 from .frame import FrameSpec
 from .goal import Goal, Start
 from .grasp import Grasp
@@ -40,3 +41,15 @@ class TaskSpec(Strict):
     goal: Goal
     controller: ControllerSpec = Field(default_factory=ControllerSpec)
     learning: LearningSpec = Field(default_factory=LearningSpec)
+
+    _source: tuple[str, Any] | None = PrivateAttr(default=None)
+    """(file name, ``yaml_loader.Located``) when loaded from text; positions for later stages."""
+
+    def locate(self, path: PathT) -> tuple[str, int, int] | None:
+        """(file, line, column) of the value at ``path`` — or of its closest ancestor written in
+        the file — so that compile-stage errors point where loading errors do; None for a task
+        built in memory."""
+        if self._source is None:
+            return None
+        name, located = self._source
+        return (name, *located.position(path))

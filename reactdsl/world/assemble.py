@@ -19,7 +19,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from ..spec.objects import ObjectSpec
+from ..spec.objects import FREE_COORDINATES, ObjectSpec
 from ..spec.robot import PlanarLimits
 from ..spec.task import TaskSpec
 from ..spec.urdf import share_roots
@@ -28,8 +28,9 @@ from .moving_frames import FrameTree
 from .robots import limits_of, load_robot, with_limits
 from .transforms import se3
 
-FREE_AXES = (("x", pin.JointModelPX), ("y", pin.JointModelPY), ("z", pin.JointModelPZ),
-             ("yaw", pin.JointModelRZ), ("pitch", pin.JointModelRY), ("roll", pin.JointModelRX))
+FREE_AXES = tuple(zip(FREE_COORDINATES, (pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ,
+                                          pin.JointModelRZ, pin.JointModelRY, pin.JointModelRX),
+                      strict=True))
 """Free objects: translation, then R = Rz(yaw) Ry(pitch) Rx(roll) as a chain of joints."""
 
 
@@ -162,8 +163,21 @@ class _Builder:
 
     def static_frames(self) -> None:
         for f in self.task.frames:
-            if not self.frames.moves(f.name):
+            if not self.frames.moves(f.name) and self.frames.carrier(f.name) is None:
                 _add_frame(self.model, f.name, 0, _static_pose(self.frames, f.name, "frame"))
+
+    def link_frames(self) -> None:
+        """Frames fixed on robot links (parents first): pinocchio frames on the link's joint."""
+        todo = [f for f in self.task.frames if self.frames.carrier(f.name) is not None]
+        while todo:
+            ready = [f for f in todo if self.model.existFrame(f.parent)]
+            if not ready:
+                raise AssemblyError(f"frame '{todo[0].name}': parent '{todo[0].parent}' is not "
+                                    "a link or gripper of a robot")
+            for f in ready:
+                parent = self.model.frames[self.model.getFrameId(f.parent)]
+                _add_frame(self.model, f.name, parent.parentJoint, parent.placement * se3(f))
+            todo = [f for f in todo if f not in ready]
 
     def obj(self, o: ObjectSpec) -> None:
         j = o.joint
@@ -216,6 +230,7 @@ class _Builder:
     def build(self) -> World:
         self.static_frames()
         self.robots()
+        self.link_frames()
         for o in self.task.objects:
             self.obj(o)
         self.obstacles()

@@ -2,7 +2,7 @@
 
 q stacks, in pinocchio joint order, every kept robot joint, the three coordinates of each
 planar mobile base (x, y in m, yaw in rad), and every object coordinate (one for revolute and
-prismatic objects; x, y, z, roll, pitch, yaw for free objects). Every world joint has one
+prismatic objects; x, y, z, yaw, pitch, roll for free objects). Every world joint has one
 coordinate, so pinocchio's q *is* this q and plain double integration ``q += q̇ dt`` is exact:
 continuous URDF joints are modelled as unbounded revolute joints with one angle (not
 pinocchio's cos/sin pair), and free objects as six one-DoF joints (not a quaternion).

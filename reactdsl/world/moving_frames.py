@@ -48,6 +48,15 @@ class FrameTree:
             name = f.parent
         return False
 
+    def carrier(self, name: str) -> str | None:
+        """The robot link or gripper ('robot/link') a frame is fixed on, through its parents;
+        None for frames in the world (static or moving)."""
+        seen: set[str] = set()
+        while name in self.specs and name not in seen:
+            seen.add(name)
+            name = self.specs[name].parent
+        return name if "/" in name else None
+
     def local_pose(self, f: FrameSpec, t: ca.SX) -> tuple[ca.SX, ca.SX]:
         p0 = ca.SX(np.asarray(f.xyz, dtype=float))
         r0 = ca.SX(rotation(f.rotation_rpy()))

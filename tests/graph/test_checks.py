@@ -75,3 +75,69 @@ def test_delta_loops_close_at_the_start() -> None:
     sw = SymbolicWorld(world)
     q = check_loops(sw, build_library(sw, expand(task)))
     assert q.shape == (world.nq,)
+
+
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "good"
+
+
+def _closures(path: Path):
+    from reactdsl.spec import load_task
+
+    task = load_task(path)
+    sw = SymbolicWorld(assemble(task, path.parent))
+    return task, sw, build_library(sw, expand(task))
+
+
+def test_frame_loop_closes_at_the_start() -> None:
+    """A frame loop's not_flipped inequality is not a residual (it reads −1 when closed)."""
+    import casadi as ca
+    import numpy as np
+
+    task, sw, lib = _closures(FIXTURES / "frame_loop.yaml")
+    q = check_loops(sw, lib)
+    pose = ca.Function("p", [sw.q], [*sw.pose("left/hand"), *sw.pose("right_face")])
+    pa, ra, pb, rb = (np.asarray(x) for x in pose(q))
+    np.testing.assert_allclose(pa, pb, atol=1e-6)
+    np.testing.assert_allclose(ra, rb, atol=1e-6)
+    assert not np.allclose(q, 0)
+    flipped = np.asarray(ca.Function("f", [sw.q], [lib.constraints["bolted/not_flipped"].expr])(q))
+    assert float(flipped.ravel()[0]) == pytest.approx(-1.0, abs=1e-6)
+
+
+def test_frame_loop_to_a_fixed_frame_compiles_like_a_point_loop() -> None:
+    """The issue's case: the same file with ``type: frame`` and ``type: point``."""
+    for kind in ("point", "frame"):
+        sw, graph, lib = _build(f"""
+frames: [{{name: dock, xyz: [0.6, 0.1, 0.4], rpy: [3.14159265, 0, 0]}}]
+grasps: [{{gripper: arm/hand, handle: lever/grip}}]
+loops: [{{name: docked, a: arm/tool0, b: dock, type: {kind}}}]
+start: {{mode: {{lever: closed}}}}
+goal: {{mode: {{lever: open}}}}
+""")
+        check_loops(sw, lib)
+
+
+def test_a_frame_loop_that_closes_only_flipped_is_reported() -> None:
+    task, sw, lib = _closures(FIXTURES / "loops.yaml")
+    with pytest.raises(CompileError, match="closure 'loop1' closes only with the frames turned "
+                                           "by more than 90°") as info:
+        check_loops(sw, lib)
+    assert info.value.path == ("loops", 1)
+    assert str(info.value.locate(task)).startswith(f"{FIXTURES / 'loops.yaml'}:30:5: loops[1]: ")
+
+
+def test_compile_errors_carry_the_position_of_their_construct(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from reactdsl.cli import app
+
+    g = tmp_path / "g.yaml"
+    g.write_text(BASE + "start: {mode: {lever: closed}}\ngoal: {mode: {lever: open}}\n")
+    res = CliRunner().invoke(app, ["compile", str(g), "-o", str(tmp_path / "out")])
+    assert res.exit_code == 2
+    assert "Traceback" not in res.output
+    assert res.output.strip().splitlines()[-1] == (
+        f"{g}:10:7: goal: no goal mode is reachable from the start mode (lever=closed) "
+        "through pick, place and handover transitions; add grasps or placements that "
+        "connect them")
+    assert not (tmp_path / "out").exists()
