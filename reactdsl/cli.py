@@ -103,7 +103,7 @@ def compile_(
     file: Annotated[Path, typer.Argument(help="Task file (YAML).")],
     output: Annotated[Path | None, typer.Option(
         "--output", "-o", help="Folder for the library, graph.json and manifest.json "
-        "[default: build/<task name>].")] = None,
+        "[default: build/<task name> in the current folder].")] = None,
     flag: Annotated[list[str] | None, typer.Option(
         "--flag", help="C compiler flag (repeatable) [default: -O1].")] = None,
 ) -> None:

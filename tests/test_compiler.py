@@ -59,3 +59,17 @@ def test_changed_task_is_rebuilt(out: Path, tmp_path: Path) -> None:
     second = compile_task(task, out / "edit")
     assert not second.library.from_cache
     assert first.library.key != second.library.key
+
+
+def test_default_output_is_build_in_the_current_folder(tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without -o the library goes to ./build/<task name>, not next to the task file (the task
+    may live in a read-only folder; builds stay where the command runs, like make's)."""
+    fixtures = Path(__file__).resolve().parent / "fixtures" / "good"
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    done = compile_task(fixtures / "frame_loop.yaml")
+    assert done.folder == Path("build") / "frame_loop"
+    assert (work / "build" / "frame_loop" / "graph.json").is_file()
+    assert not (fixtures / "build").exists()
