@@ -25,6 +25,7 @@ from .codegen import Library, build_library, sanitize_file_stem
 from .files import atomic_write_text
 from .graph.checks import CompileError, check_graph, check_loops, check_selectors
 from .graph.collision_pairs import CollisionPlan, plan
+from .graph.consistency import check_modes
 from .graph.derivatives import derivative_function, stack_expr
 from .graph.export import graph_json
 from .graph.modes import ModeGraph, expand
@@ -133,6 +134,7 @@ def compile_task(path: str | Path, out_dir: str | Path | None = None, *,
         lib = build_constraints(sw, graph)
         check_selectors(sw, graph)
         check_loops(sw, lib)
+        check_modes(sw, graph, lib)
         collisions = plan(world)
         mark("constraints")
     except CompileError as exc:

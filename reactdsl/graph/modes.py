@@ -3,12 +3,14 @@
 A mode gives every movable object a state: one placement, or a set of grasps (two for a
 handover). Modes are the product of object states, filtered by the rules: a gripper holds at
 most one object, an object at most ``max_grasps`` grippers (each grasp of a mode uses a
-distinct gripper), at most ``rules.max_held`` objects are held at once.
+distinct gripper), at most ``rules.max_held`` objects are held at once, and no mode matches a
+``rules.forbid`` condition.
 
 Transitions join modes that differ in one object's state by one physical event: picking
 (placement → a single grasp), placing (a single grasp → placement), or a regrasp step of a
 handover (a grasp set gains or loses exactly one grasp). Placement → placement and a swap of
-one grasp for another are not single events, so they are no edges.
+one grasp for another are not single events, so they are no edges. ``rules.take`` restricts
+which grasps may pick an object from a placement (or place it there).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 from ..spec.grasp import Grasp
-from ..spec.rules import HELD
+from ..spec.rules import GRASP_SET, HELD, Condition
 from ..spec.task import TaskSpec
 
 State = str | frozenset[str]
@@ -50,17 +52,26 @@ class Mode:
                          else f"{obj}={s}")
         return ", ".join(parts) or "(no objects)"
 
-    def matches(self, condition: dict[str, str]) -> bool:
-        """Whether every ``object -> state`` of a DSL condition holds in this mode: a
-        placement name, a grasp label (held by, possibly with others), or ``held``."""
+    def matches(self, condition: Condition) -> bool:
+        """Whether every ``object -> state`` of a DSL state condition holds in this mode (see
+        ``spec.rules``): a placement name, a grasp label (held by, possibly with others),
+        ``held``, ``a+b`` (exactly that grasp set), or a list of these (any)."""
         for obj, want in condition.items():
-            s = self.state(obj)
-            if isinstance(s, frozenset):
-                if want != HELD and want not in s:
-                    return False
-            elif s != want:
+            options = want if isinstance(want, list) else [want]
+            if not any(state_matches(self.state(obj), w) for w in options):
                 return False
         return True
+
+
+def state_matches(state: State, want: str) -> bool:
+    """One object's state against one state word of a condition."""
+    if isinstance(state, frozenset):
+        if want == HELD:
+            return True
+        if GRASP_SET in want:
+            return state == frozenset(want.split(GRASP_SET))
+        return want in state
+    return state == want
 
 
 @dataclass
@@ -89,7 +100,7 @@ class ModeGraph:
                     todo.append(b)
         return dist
 
-    def find(self, condition: dict[str, str]) -> list[int]:
+    def find(self, condition: Condition) -> list[int]:
         return [m.index for m in self.modes if m.matches(condition)]
 
 
@@ -111,10 +122,24 @@ def _is_event(a: State, b: State) -> bool:
     return False
 
 
+def _taken_by(task: TaskSpec, obj: str, a: State, b: State) -> bool:
+    """Whether ``rules.take`` lets the grasp of a pick/place event take ``obj`` from (or put
+    it onto) the placement: placements not listed there are unrestricted."""
+    placement, grasps = (b, a) if isinstance(a, frozenset) else (a, b)
+    if isinstance(placement, frozenset) or not isinstance(grasps, frozenset):
+        return True
+    allowed = task.rules.take.get(obj, {}).get(placement)
+    if allowed is None:
+        return True
+    gripper = {g.label: g.gripper for g in task.grasps}
+    return any(g in allowed or gripper[g] in allowed for g in grasps)
+
+
 def expand(task: TaskSpec) -> ModeGraph:
     """Expand the task's object states and rules into the mode graph."""
     gripper_of = {g.label: g.gripper for g in task.grasps}
     objects = [o for o in task.objects if o.joint.dof > 0]
+    names = [o.name for o in objects]
     choices: list[list[State]] = []
     for o in objects:
         mine = [g for g in task.grasps if g.object == o.name]
@@ -127,17 +152,19 @@ def expand(task: TaskSpec) -> ModeGraph:
         grippers = [gripper_of[g] for s in held for g in s]
         if len(grippers) != len(set(grippers)):
             continue
-        modes.append(Mode(len(modes), tuple(zip((o.name for o in objects), combo,
-                                                strict=True))))
+        mode = Mode(len(modes), tuple(zip(names, combo, strict=True)))
+        if any(mode.matches(rule) for rule in task.rules.forbid):
+            continue
+        modes.append(mode)
     transitions = []
     for a, b in itertools.combinations(modes, 2):
-        diff = [(sa, sb) for (_, sa), (_, sb) in zip(a.states, b.states, strict=True)
+        diff = [(obj, sa, sb) for (obj, sa), (_, sb) in zip(a.states, b.states, strict=True)
                 if sa != sb]
-        if len(diff) == 1 and _is_event(*diff[0]):
+        if len(diff) == 1 and _is_event(*diff[0][1:]) and _taken_by(task, *diff[0]):
             transitions.append((a.index, b.index))
     start_cond = task.start.mode
     start = next((m.index for m in modes if all(
         (m.state(o) == s) if not isinstance(m.state(o), frozenset)
         else (m.state(o) == frozenset({s})) for o, s in start_cond.items())), -1)
     goal = [m.index for m in modes if m.matches(task.goal.mode)]
-    return ModeGraph(modes, transitions, start, goal, [o.name for o in objects])
+    return ModeGraph(modes, transitions, start, goal, names)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from .errors import PathT, did_you_mean
 from .objects import FREE_COORDINATES, ObjectSpec
-from .rules import HELD
+from .rules import GRASP_SET, HELD
 from .task import TaskSpec
 from .urdf import UrdfError, UrdfInfo, near_file, read, resolve
 
@@ -53,7 +53,7 @@ class Checker:
     def run(self) -> list[Issue]:
         for step in (self.names, self.robots, self.frames, self.objects, self.grasps,
                      self.obstacles, self.constraints, self.loops, self.collision,
-                     self.start_goal):
+                     self.rules, self.start_goal):
             step()
         return self.issues
 
@@ -387,6 +387,10 @@ class Checker:
             self.ref(c.joint, (*p, "joint"), joint=True)
 
     def when(self, w, path: PathT) -> None:
+        if isinstance(w, list):
+            for k, item in enumerate(w):
+                self.when(item, (*path, k))
+            return
         for key in ("holding", "not_holding"):
             for k, name in enumerate(getattr(w, key)):
                 if name not in self.n.objects:
@@ -396,21 +400,44 @@ class Checker:
                     self.add((*path, key, k), f"object '{name}' has no grasps, so it is never held")
         self.mode_map(w.mode, path + ("mode",), held=True, complete=False)
 
-    def mode_map(self, mode: dict[str, str], path: PathT, *, held: bool, complete: bool) -> None:
-        for obj, state in mode.items():
+    def mode_map(self, mode: dict, path: PathT, *, held: bool, complete: bool) -> None:
+        for obj, want in mode.items():
             if obj not in self.n.objects:
                 self.add((*path, obj), f"unknown object '{obj}'"
                          + did_you_mean(obj, self.n.objects))
                 continue
-            states = self.n.states(obj, held=held)
-            if state not in states:
-                self.add((*path, obj), f"object '{obj}' has no state '{state}'"
-                         + did_you_mean(state, states))
+            options = want if isinstance(want, list) else [want]
+            for k, state in enumerate(options):
+                self.state(obj, state, (*path, obj, k) if isinstance(want, list)
+                           else (*path, obj), held=held)
         if complete:
             for obj, o in self.n.objects.items():
                 if o.joint.dof > 0 and obj not in mode:
                     states = ", ".join(sorted(self.n.states(obj, held=False)))
                     self.add(path, f"missing object '{obj}'; give its start state ({states})")
+
+    def state(self, obj: str, state: str, path: PathT, *, held: bool) -> None:
+        """One state word of a condition: a state of ``obj`` or, with '+', a grasp set."""
+        if GRASP_SET not in state:
+            states = self.n.states(obj, held=held)
+            if state not in states:
+                self.add(path, f"object '{obj}' has no state '{state}'"
+                         + did_you_mean(state, states))
+            return
+        parts = state.split(GRASP_SET)
+        grasps = {g.label: g for g in self.t.grasps if g.object == obj}
+        bad = [p for p in parts if p not in grasps]
+        if bad:
+            self.add(path, f"'{bad[0]}' in '{state}' is not a grasp of object '{obj}'"
+                     + did_you_mean(bad[0], grasps))
+        elif len(set(parts)) != len(parts):
+            self.add(path, f"'{state}' lists a grasp twice")
+        elif len({grasps[p].gripper for p in parts}) != len(parts):
+            self.add(path, f"the grasps in '{state}' share a gripper, so they never hold "
+                     "together")
+        elif len(parts) > self.n.objects[obj].max_grasps:
+            self.add(path, f"'{state}' has {len(parts)} grasps but object '{obj}' is held by at "
+                     f"most {self.n.objects[obj].max_grasps} (its max_grasps)")
 
     def constraints(self) -> None:
         self._unique(self.t.constraints, ("constraints",), "constraint")
@@ -479,6 +506,26 @@ class Checker:
             for i, pair in enumerate(getattr(self.t.collision, key)):
                 for k, ref in enumerate(pair):
                     self.body(ref, ("collision", key, i, k))
+
+    def rules(self) -> None:
+        for i, cond in enumerate(self.t.rules.forbid):
+            self.mode_map(cond, ("rules", "forbid", i), held=True, complete=False)
+        for obj, per in self.t.rules.take.items():
+            p: PathT = ("rules", "take", obj)
+            o = self.n.objects.get(obj)
+            if o is None:
+                self.add(p, f"unknown object '{obj}'" + did_you_mean(obj, self.n.objects))
+                continue
+            grasps = [g for g in self.t.grasps if g.object == obj]
+            allowed = {g.label for g in grasps} | {g.gripper for g in grasps}
+            for placement, who in per.items():
+                if placement not in o.placements:
+                    self.add((*p, placement), f"object '{obj}' has no placement '{placement}'"
+                             + did_you_mean(placement, o.placements))
+                for k, name in enumerate(who):
+                    if name not in allowed:
+                        self.add((*p, placement, k), f"'{name}' is neither a grasp of '{obj}' "
+                                 "nor a gripper with one" + did_you_mean(name, allowed))
 
     def start_goal(self) -> None:
         self.mode_map(self.t.start.mode, ("start", "mode"), held=False, complete=True)

@@ -20,6 +20,7 @@ from typing import Annotated, Literal
 from pydantic import Field, model_validator
 
 from .common import Axis, Float, Name, NonNegFloat, PoseFields, Quat, Ref, Strict, Vec3
+from .rules import Condition
 
 OptVec3 = Annotated[list[Float | None], Field(min_length=3, max_length=3)]
 
@@ -105,11 +106,14 @@ class When(Strict):
 
     - ``holding``: these objects are grasped (by any gripper);
     - ``not_holding``: these objects are not grasped;
-    - ``mode``: object -> state, a placement name, a grasp name or ``held``."""
+    - ``mode``: a state condition (``rules.Condition``): object -> a placement, a grasp label,
+      ``held``, ``a+b`` (exactly that grasp set), or a list of these (any of them).
+
+    A list of selectors selects the modes that any one of them selects."""
 
     holding: list[Name] = Field(default_factory=list)
     not_holding: list[Name] = Field(default_factory=list)
-    mode: dict[Name, Name] = Field(default_factory=dict)
+    mode: Condition = Field(default_factory=dict)
 
 
 class ConstraintBody(Strict):
@@ -143,4 +147,6 @@ class ConstraintSpec(ConstraintBody):
     """A named extra constraint with its mode selector."""
 
     name: Name
-    when: When | None = None
+    when: When | list[When] | None = Field(default=None, description=(
+        "Selects the modes the constraint is active in; a list selects the modes any entry "
+        "selects; null: every mode."))

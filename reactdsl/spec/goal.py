@@ -6,13 +6,14 @@ from pydantic import Field, model_validator
 
 from .common import Float, Name, Strict
 from .constraints import ConstraintBody
+from .rules import Condition
 
 
 class Start(Strict):
     """The start mode gives every movable object a state (placement or grasp name). ``q`` pins
     coordinates of the nominal start: 'robot/joint', 'robot/base_x' (``base_y``,
     ``base_yaw``) of a planar base, 'object' for a one-DoF object or 'object/x' (``y``,
-    ``z``, ``roll``, ``pitch``, ``yaw``) for a free one. Random starts for training and
+    ``z``, ``yaw``, ``pitch``, ``roll``) for a free one. Random starts for training and
     evaluation are drawn in this mode."""
 
     mode: dict[Name, Name]
@@ -20,10 +21,10 @@ class Start(Strict):
 
 
 class Goal(Strict):
-    """The goal set: every object listed is in that state (a placement, a grasp or ``held``),
-    and every ``region`` constraint holds."""
+    """The goal set: every object listed is in that state (a state condition: a placement, a
+    grasp, ``held``, ``a+b`` or a list of these), and every ``region`` constraint holds."""
 
-    mode: dict[Name, Name] = Field(default_factory=dict)
+    mode: Condition = Field(default_factory=dict)
     region: list[ConstraintBody] = Field(default_factory=list)
 
     @model_validator(mode="after")
