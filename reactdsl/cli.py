@@ -80,7 +80,10 @@ def validate(
 
 @app.command()
 def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> None:
-    """Validate a task file and show what it declares: robots, joints kept, DoF of q."""
+    """Validate a task file and show what it declares: robots, joints kept, DoF of q, modes
+    and transitions."""
+    from .graph.describe import describe
+    from .graph.modes import expand
     from .spec.summary import summarize
 
     task = _load_or_exit(file)
@@ -96,6 +99,7 @@ def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> Non
     table.add_row("total", f"{s.placements} placements, {s.grasps} grasps, "
                   f"{s.constraints} extra constraints, {s.loops} loop closures", str(s.dof))
     out.print(table)
+    out.print(describe(expand(task), s), markup=False)
 
 
 @app.command(name="compile")

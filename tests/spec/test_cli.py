@@ -102,6 +102,20 @@ def test_info_shows_dof() -> None:
     assert total and re.search(r"\b7\b", total[0]), r.stdout  # 6 UR5 joints + 1 lever
 
 
+def test_info_shows_kept_joints_modes_and_transitions() -> None:
+    r = cli("info", LEVER)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert "  arm: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, " \
+           "wrist_2_joint, wrist_3_joint" in lines
+    at = lines.index("modes (3):")
+    assert lines[at + 1:] == [
+        "    0  lever=closed  [start]", "    1  lever=open  [goal]",
+        "    2  lever=arm_hand-lever_grip", "transitions (2):",
+        "  lever=closed  <->  lever=arm_hand-lever_grip",
+        "  lever=open  <->  lever=arm_hand-lever_grip"]
+
+
 def test_info_planar_base_dof() -> None:
     r = cli("info", "tests/fixtures/good/mobile.yaml")
     assert r.returncode == 0, r.stderr
