@@ -197,6 +197,7 @@ def schema(
 
 
 from . import cli_learning  # noqa: E402,F401  (registers train, run, evaluate)
+from . import cli_check  # noqa: E402,F401  (registers check)
 
 
 def main() -> None:
