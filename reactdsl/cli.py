@@ -196,8 +196,8 @@ def schema(
     out.print(f"wrote {output}", markup=False)
 
 
+from . import cli_check  # noqa: E402,F401,I001  (registers check)
 from . import cli_learning  # noqa: E402,F401  (registers train, run, evaluate)
-from . import cli_check  # noqa: E402,F401  (registers check)
 
 
 def main() -> None:

@@ -58,7 +58,10 @@ def check(
     except CodegenError as exc:
         err.print(f"{file}: error: {exc}", markup=False, soft_wrap=True)
         raise typer.Exit(EXIT_INVALID) from None
-    say = (lambda line: out.print(line, markup=False, soft_wrap=True))
+
+    def say(line: str) -> None:
+        out.print(line, markup=False, soft_wrap=True)
+
     say(f"{file}: {len(rep.modes)} modes, margin {rep.margin} m, up to {tries} candidates per "
         "mode (feasible: meets the constraints and limits; accepted: also clear of collisions)")
     for m in rep.modes:
