@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import pinocchio as pin
 
 from ..spec.errors import PathT, Problem, dotted
 from ..spec.task import TaskSpec
@@ -72,17 +73,37 @@ def check_selectors(sw: SymbolicWorld, graph: ModeGraph) -> None:
 
 def nominal_start(sw: SymbolicWorld) -> np.ndarray:
     """Neutral configuration with the start placements applied — a discrete value, or the
-    middle of a surface region — and then ``start.q``, which wins."""
+    middle of a surface region — and then ``start.q``, which wins. Objects resting on other
+    objects are placed after their support, on its pose at that configuration."""
     world = sw.world
     q = world.neutral()
     objects = {o.name: o for o in world.task.objects}
+    on_objects = []
     for obj, state in world.task.start.mode.items():
         pl = objects[obj].placements.get(state)
         if pl is not None and pl.kind == "q":
             q[world.index(obj)] = pl.q[0]
         elif pl is not None and pl.kind == "surface":
+            if pl.surface.split("/", 1)[0] in objects:
+                on_objects.append((obj, pl))
+                continue
             i = world.index(f"{obj}/x")
             q[i:i + 6] = surface_rest(world.frames, objects[obj], pl, *region_centre(pl))
+    for name, value in world.task.start.q.items():
+        q[world.index(name)] = value
+    placed: set[str] = set()
+    for _ in range(len(on_objects)):  # supports first: at most one pass per level of a stack
+        for obj, pl in on_objects:
+            support = pl.surface.split("/", 1)[0]
+            if obj in placed or any(support == o and o not in placed for o, _ in on_objects):
+                continue
+            data = world.model.createData()
+            pin.framesForwardKinematics(world.model, data, q)
+            m = data.oMf[world.frame_id(pl.surface)]
+            i = world.index(f"{obj}/x")
+            q[i:i + 6] = surface_rest(world.frames, objects[obj], pl, *region_centre(pl),
+                                      surface_pose=(m.translation, m.rotation))
+            placed.add(obj)
     for name, value in world.task.start.q.items():
         q[world.index(name)] = value
     return q

@@ -4,7 +4,7 @@ A mode gives every movable object a state: one placement, or a set of grasps (tw
 handover). Modes are the product of object states, filtered by the rules: a gripper holds at
 most one object, an object at most ``max_grasps`` grippers (each grasp of a mode uses a
 distinct gripper), at most ``rules.max_held`` objects are held at once, and no mode matches a
-``rules.forbid`` condition.
+``rules.forbid`` condition; objects placed on objects never rest on each other in a ring.
 
 Transitions join modes that differ in one object's state by one physical event: picking
 (placement → a single grasp), placing (a single grasp → placement), or a regrasp step of a
@@ -135,6 +135,26 @@ def _taken_by(task: TaskSpec, obj: str, a: State, b: State) -> bool:
     return any(g in allowed or gripper[g] in allowed for g in grasps)
 
 
+def _rests_in_a_ring(task: TaskSpec, mode: Mode) -> bool:
+    """Whether placed objects rest on each other in a ring (A on B on A): no such state."""
+    objects = {o.name: o for o in task.objects}
+    on: dict[str, str] = {}
+    for obj, state in mode.states:
+        if isinstance(state, frozenset):
+            continue
+        surface = (objects[obj].placements[state].surface or "").split("/", 1)[0]
+        if surface in objects:
+            on[obj] = surface
+    for start in on:
+        cur, seen = start, set()
+        while cur in on and cur not in seen:
+            seen.add(cur)
+            cur = on[cur]
+        if cur == start:
+            return True
+    return False
+
+
 def expand(task: TaskSpec) -> ModeGraph:
     """Expand the task's object states and rules into the mode graph."""
     gripper_of = {g.label: g.gripper for g in task.grasps}
@@ -153,7 +173,7 @@ def expand(task: TaskSpec) -> ModeGraph:
         if len(grippers) != len(set(grippers)):
             continue
         mode = Mode(len(modes), tuple(zip(names, combo, strict=True)))
-        if any(mode.matches(rule) for rule in task.rules.forbid):
+        if any(mode.matches(rule) for rule in task.rules.forbid) or _rests_in_a_ring(task, mode):
             continue
         modes.append(mode)
     transitions = []

@@ -239,7 +239,21 @@ class Checker:
                     self.add((*pp, pl.kind), f"'{pl.kind}' placements are for free objects; "
                              f"a {o.joint.type} object uses 'q'")
                 elif pl.kind == "surface":
-                    self._frame_parent(pl.surface, (*pp, "surface"), "a surface placement")
+                    self._surface(o.name, pl.surface, (*pp, "surface"))
+
+    def _surface(self, obj: str, ref: str, path: PathT) -> None:
+        """A surface: a world frame, another object, or a handle of another object."""
+        head, _, tail = ref.partition("/")
+        if head in self.n.robots:
+            self.add(path, f"'{ref}' is on robot '{head}'; a surface is 'world', a frame in the "
+                     "world, another object or 'object/handle'")
+        elif head not in self.n.objects:
+            self._frame_parent(ref, path, "a surface placement")
+        elif head == obj:
+            self.add(path, f"object '{obj}' cannot rest on itself")
+        elif tail and tail not in {h.name for h in self.n.objects[head].handles}:
+            handles = [h.name for h in self.n.objects[head].handles]
+            self.add(path, f"object '{head}' has no handle '{tail}'" + did_you_mean(tail, handles))
 
     def grasps(self) -> None:
         labels: set[str] = set()

@@ -75,11 +75,14 @@ class Placement(Strict):
     - ``pose``: a fixed pose of a free object in its parent frame;
     - ``surface``: a free object rests on a frame's x-y plane with its own frame at ``offset``
       from the surface, anywhere in ``region``, and does not move relative to the surface
-      (time-variant when the surface frame moves)."""
+      (time-variant when the surface frame moves; q-variant on another object or handle,
+      which then carries it)."""
 
     q: list[Float] | None = Field(default=None, description="Object joint values.")
     pose: PoseFields | None = None
-    surface: str | None = Field(default=None, description="A frame name or 'world'.")
+    surface: str | None = Field(default=None, description=(
+        "'world', a frame name, or another object or 'object/handle' (the placed object then "
+        "rides along with it)."))
     region: SurfaceRegion = Field(default_factory=SurfaceRegion)
     offset: PoseFields = Field(default_factory=PoseFields, description="Object in surface frame.")
     support: list[Ref] = Field(default_factory=list, description=(

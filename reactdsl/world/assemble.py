@@ -237,8 +237,22 @@ class _Builder:
         coords = [self.coords[j] for j in range(1, self.model.njoints)]
         for g in self.geometry.geometryObjects:
             self.owner.setdefault(g.name, self.model.frames[g.parentFrame].name)
-        return World(self.task, self.model, self.geometry, coords, self.frames,
-                     self.owner, self.moving_obstacles)
+        world = World(self.task, self.model, self.geometry, coords, self.frames,
+                      self.owner, self.moving_obstacles)
+        self._body_poses(world)
+        return world
+
+    def _body_poses(self, world: World) -> None:
+        """Object and handle frames at the neutral configuration, for surfaces on objects."""
+        names = [n for o in self.task.objects for n in (o.name, *(f"{o.name}/{h.name}"
+                                                                   for h in o.handles))]
+        if not names:
+            return
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, world.neutral())
+        for n in names:
+            m = data.oMf[self.model.getFrameId(n)]
+            self.frames.body_poses[n] = (m.translation.copy(), m.rotation.copy())
 
 
 def assemble(task: TaskSpec, task_dir: Path) -> World:

@@ -13,7 +13,7 @@ expressions are CasADi, so the compiler differentiates them in t like any other 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -34,6 +34,10 @@ class FrameTree:
     """All named frames of a task; ``world_pose(name, t)`` gives (p, R) as CasADi SX."""
 
     specs: dict[str, FrameSpec]
+    body_poses: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    """World poses (p, R) of frames that depend on q — objects and their handles, used as
+    placement surfaces — at the world's neutral configuration (filled by the world assembly).
+    Only a first guess for sampling: the placement constraints then hold the true pose."""
 
     @classmethod
     def from_specs(cls, frames: list[FrameSpec]) -> FrameTree:
@@ -83,7 +87,11 @@ class FrameTree:
         return pp + rp @ p, rp @ r
 
     def pose_at(self, name: str, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Numeric world pose at time t (s)."""
+        """Numeric world pose at time t (s); for an object or handle its pose at the neutral
+        configuration (``body_poses``)."""
+        if name not in self.specs and name in self.body_poses:
+            p, r = self.body_poses[name]
+            return p.copy(), r.copy()
         ts = ca.SX.sym("t")
         p, r = self.world_pose(name, ts)
         fn = ca.Function("pose", [ts], [p, r])

@@ -1,7 +1,7 @@
 """Coordinates of a free object resting on a surface placement.
 
-For surface S(t), an in-plane point (x, y) and yaw ψ, the object's frame is
-``O = S(t) · Trans(x, y, 0) · Rz(ψ) · T_offset``; its six coordinates (x, y, z, yaw, pitch,
+For surface S(t) (a frame; or an object or handle, then S depends on q), an in-plane point
+(x, y) and yaw ψ, the object's frame is ``O = S(t) · Trans(x, y, 0) · Rz(ψ) · T_offset``; its six coordinates (x, y, z, yaw, pitch,
 roll) are that pose in the object's joint frame (parent frame · the joint's inline pose).
 """
 
@@ -16,9 +16,15 @@ from .transforms import se3
 
 
 def surface_rest(frames: FrameTree, obj: ObjectSpec, pl: Placement, x: float, y: float,
-                 yaw: float, t: float = 0.0) -> np.ndarray:
-    """The free object's coordinates resting on ``pl.surface`` at (x, y, ψ) at time t."""
-    if pl.surface == "world":
+                 yaw: float, t: float = 0.0, *,
+                 surface_pose: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """The free object's coordinates resting on ``pl.surface`` at (x, y, ψ) at time t.
+
+    ``surface_pose`` (p, R) overrides the surface's world pose: for a surface on another
+    object it depends on q, and ``frames`` only knows it at the neutral configuration."""
+    if surface_pose is not None:
+        ps, rs = surface_pose
+    elif pl.surface == "world":
         ps, rs = np.zeros(3), np.eye(3)
     else:
         ps, rs = frames.pose_at(pl.surface, t)
