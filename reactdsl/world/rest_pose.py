@@ -2,7 +2,8 @@
 
 For surface S(t) (a frame; or an object or handle, then S depends on q), an in-plane point
 (x, y) and yaw ψ, the object's frame is ``O = S(t) · Trans(x, y, 0) · Rz(ψ) · T_offset``;
-its six coordinates (x, y, z, yaw, pitch, roll) are that pose in the object's joint frame (parent frame · the joint's inline pose).
+its six coordinates (x, y, z, yaw, pitch, roll) are that pose in the object's joint frame
+(parent frame · the joint's inline pose).
 """
 
 from __future__ import annotations
