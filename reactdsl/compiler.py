@@ -29,8 +29,7 @@ from .graph.consistency import check_modes
 from .graph.derivatives import derivative_function, stack_expr
 from .graph.export import graph_json
 from .graph.modes import ModeGraph, expand
-from .graph.stack import ConstraintLibrary
-from .graph.stack import build_library as build_constraints
+from .graph.stack import ConstraintLibrary, build_constraints
 from .graph.symbols import SymbolicWorld
 from .spec import TaskSpec, load_task
 from .spec.urdf import resolve

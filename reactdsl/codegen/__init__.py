@@ -5,9 +5,9 @@ Entry point: :func:`build_library`; see :class:`Library` and :class:`CompiledFun
 """
 
 from .build import Functions, build_library, default_cache_root
+from .c_compiler import DEFAULT_FLAGS, Compiler
 from .cache_key import cache_key, canonical
 from .compiled_function import CompiledFunction
-from .compiler import DEFAULT_FLAGS, Compiler
 from .errors import CodegenError
 from .library import Library, StaleLibrary
 from .manifest import MANIFEST_NAME, Manifest

@@ -30,9 +30,9 @@ from pathlib import Path
 
 import casadi as ca
 
+from .c_compiler import Compiler
 from .cache_key import KeyParts, cache_key, environment, file_sha256
 from .compiled_function import CompiledFunction
-from .compiler import Compiler
 from .errors import CodegenError
 from .library import Library, StaleLibrary, _dlclose
 from .manifest import FunctionEntry, Manifest, write_atomic

@@ -25,7 +25,7 @@ from typing import Any
 import casadi as ca
 
 from .. import __version__
-from .compiler import Compiler
+from .c_compiler import Compiler
 from .source import CODEGEN_OPTIONS
 
 FORMAT = 1

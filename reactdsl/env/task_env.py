@@ -1,4 +1,5 @@
-"""The Gymnasium environment generated from a compiled task (paper §IV-B, DESIGN §4).
+"""The Gymnasium environment generated from a compiled task (paper §IV-B;
+docs/architecture.md, "Environment").
 
 - action a ∈ Discrete(|Σ| + N_r): run controller a (``actions.ActionSet``) for one decision
   period Δ = 1 / ``learning.decision_hz`` (1 s by default), i.e. Δ · rate_hz control steps

@@ -1,4 +1,5 @@
-"""Which bodies keep ``distance ≥ margin`` in which mode (DESIGN §2, collision avoidance).
+"""Which bodies keep ``distance ≥ margin`` in which mode (docs/dsl.md, "Which pairs each
+mode checks").
 
 Bodies are robot links ('robot/link'), objects and obstacles (anything with geometry).
 Checked pairs: links of different robots, links × objects, links × obstacles, objects ×

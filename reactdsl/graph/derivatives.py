@@ -1,4 +1,5 @@
-"""Derivatives of a constraint stack for the acceleration-level controller (DESIGN §3).
+"""Derivatives of a constraint stack for the acceleration-level controller
+(docs/architecture.md, "Derivatives").
 
 For position-level rows f(q, t), with z = [q; t] and ż = [q̇; 1]:
 

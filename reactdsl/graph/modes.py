@@ -23,7 +23,7 @@ from ..spec.grasp import Grasp
 from ..spec.rules import GRASP_SET, HELD, Condition
 from ..spec.task import TaskSpec
 
-State = str | frozenset[str]
+ObjectState = str | frozenset[str]
 """A placement name, or the frozenset of grasp labels holding the object."""
 
 
@@ -32,9 +32,9 @@ class Mode:
     """One mode: ``states[object]`` is a placement name or a frozenset of grasp labels."""
 
     index: int
-    states: tuple[tuple[str, State], ...]
+    states: tuple[tuple[str, ObjectState], ...]
 
-    def state(self, obj: str) -> State:
+    def state(self, obj: str) -> ObjectState:
         return dict(self.states)[obj]
 
     def held(self) -> list[str]:
@@ -63,7 +63,7 @@ class Mode:
         return True
 
 
-def state_matches(state: State, want: str) -> bool:
+def state_matches(state: ObjectState, want: str) -> bool:
     """One object's state against one state word of a condition."""
     if isinstance(state, frozenset):
         if want == HELD:
@@ -113,7 +113,7 @@ def _grasp_sets(grasps: list[Grasp], max_grasps: int) -> list[frozenset[str]]:
     return out
 
 
-def _is_event(a: State, b: State) -> bool:
+def _is_event(a: ObjectState, b: ObjectState) -> bool:
     if isinstance(a, frozenset) and isinstance(b, frozenset):
         return len(a ^ b) == 1
     if isinstance(a, frozenset) != isinstance(b, frozenset):
@@ -122,7 +122,7 @@ def _is_event(a: State, b: State) -> bool:
     return False
 
 
-def _taken_by(task: TaskSpec, obj: str, a: State, b: State) -> bool:
+def _taken_by(task: TaskSpec, obj: str, a: ObjectState, b: ObjectState) -> bool:
     """Whether ``rules.take`` lets the grasp of a pick/place event take ``obj`` from (or put
     it onto) the placement: placements not listed there are unrestricted."""
     placement, grasps = (b, a) if isinstance(a, frozenset) else (a, b)
@@ -160,7 +160,7 @@ def expand(task: TaskSpec) -> ModeGraph:
     gripper_of = {g.label: g.gripper for g in task.grasps}
     objects = [o for o in task.objects if o.joint.dof > 0]
     names = [o.name for o in objects]
-    choices: list[list[State]] = []
+    choices: list[list[ObjectState]] = []
     for o in objects:
         mine = [g for g in task.grasps if g.object == o.name]
         choices.append([*o.placements, *_grasp_sets(mine, o.max_grasps)])

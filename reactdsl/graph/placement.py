@@ -1,4 +1,4 @@
-"""Placement constraints: an object at rest (paper §III; DESIGN §2).
+"""Placement constraints: an object at rest (paper §III; docs/dsl.md, "Placements").
 
 - discrete ``q``: ``q_o − q_p = 0`` (the object does not move: with the damped dynamics of
   the controller this also drives q̇_o to 0);

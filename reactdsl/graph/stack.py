@@ -46,7 +46,7 @@ class ConstraintLibrary:
         return out
 
 
-def build_library(sw: SymbolicWorld, graph: ModeGraph) -> ConstraintLibrary:
+def build_constraints(sw: SymbolicWorld, graph: ModeGraph) -> ConstraintLibrary:
     """Build every constraint once and the stack of each mode."""
     task = sw.world.task
     lib = ConstraintLibrary()

@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..files import atomic_write
-from ..graph.modes import Mode, ModeGraph, State
+from ..graph.modes import Mode, ModeGraph, ObjectState
 
 SUPPORTED = (".dot", ".png", ".svg")
 """Suffixes :func:`render` can write."""
@@ -42,7 +42,7 @@ _REGRASP_EDGE = "#8e44ad"
 # --------------------------------------------------------------------------- labels
 
 
-def state_text(state: State) -> str:
+def state_text(state: ObjectState) -> str:
     """``closed`` for a placement, ``held (left_top + right_side)`` for a grasp set."""
     if isinstance(state, frozenset):
         return f"held ({' + '.join(sorted(state))})"

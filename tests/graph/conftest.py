@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from reactdsl.graph.modes import expand
-from reactdsl.graph.stack import build_library
+from reactdsl.graph.stack import build_constraints
 from reactdsl.graph.symbols import SymbolicWorld
 from reactdsl.spec import load_task
 from reactdsl.world.assemble import assemble
@@ -21,7 +21,7 @@ class Built:
         self.world = assemble(self.task, TASKS)
         self.graph = expand(self.task)
         self.sw = SymbolicWorld(self.world)
-        self.lib = build_library(self.sw, self.graph)
+        self.lib = build_constraints(self.sw, self.graph)
 
 
 _CACHE: dict[str, Built] = {}

@@ -8,7 +8,7 @@ import pytest
 
 from reactdsl.graph.checks import CompileError, check_graph, check_loops, check_selectors
 from reactdsl.graph.modes import expand
-from reactdsl.graph.stack import build_library
+from reactdsl.graph.stack import build_constraints
 from reactdsl.graph.symbols import SymbolicWorld
 from reactdsl.spec import load_text
 from reactdsl.world.assemble import assemble
@@ -31,7 +31,7 @@ def _build(extra: str):
     world = assemble(task, TASKS)
     graph = expand(task)
     sw = SymbolicWorld(world)
-    return sw, graph, build_library(sw, graph)
+    return sw, graph, build_constraints(sw, graph)
 
 
 def test_goal_unreachable_without_a_grasp() -> None:
@@ -73,7 +73,7 @@ def test_delta_loops_close_at_the_start() -> None:
     task = load_task(TASKS / "delta.yaml")
     world = assemble(task, TASKS)
     sw = SymbolicWorld(world)
-    q = check_loops(sw, build_library(sw, expand(task)))
+    q = check_loops(sw, build_constraints(sw, expand(task)))
     assert q.shape == (world.nq,)
 
 
@@ -85,7 +85,7 @@ def _closures(path: Path):
 
     task = load_task(path)
     sw = SymbolicWorld(assemble(task, path.parent))
-    return task, sw, build_library(sw, expand(task))
+    return task, sw, build_constraints(sw, expand(task))
 
 
 def test_frame_loop_closes_at_the_start() -> None:

@@ -11,7 +11,7 @@ from reactdsl.graph.checks import CompileError
 from reactdsl.graph.consistency import check_modes, impossible_modes
 from reactdsl.graph.modes import expand
 from reactdsl.graph.selector import selects
-from reactdsl.graph.stack import build_library
+from reactdsl.graph.stack import build_constraints
 from reactdsl.graph.symbols import SymbolicWorld
 from reactdsl.spec import load_task, load_text
 from reactdsl.world.assemble import assemble
@@ -70,7 +70,7 @@ def _built(text: str):
     task = load_text(text, "t.yaml", FIXTURE.parent)
     sw = SymbolicWorld(assemble(task, FIXTURE.parent))
     graph = expand(task)
-    return task, sw, graph, build_library(sw, graph)
+    return task, sw, graph, build_constraints(sw, graph)
 
 
 def test_contradictory_modes_are_reported_and_forbid_removes_them() -> None:

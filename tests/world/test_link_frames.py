@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from reactdsl.graph.modes import expand
-from reactdsl.graph.stack import build_library
+from reactdsl.graph.stack import build_constraints
 from reactdsl.graph.symbols import SymbolicWorld
 from reactdsl.spec import load_task
 from reactdsl.world.assemble import assemble
@@ -54,7 +54,7 @@ def test_pointing_and_position_constraints_use_link_frames() -> None:
     world = assemble(task, FIXTURES)
     sw = SymbolicWorld(world)
     graph = expand(task)
-    lib = build_library(sw, graph)
+    lib = build_constraints(sw, graph)
     watch = [n for n in lib.constraints if n.startswith("watch_grip")]
     held = [m.index for m in graph.modes if m.held()]
     assert watch and held
