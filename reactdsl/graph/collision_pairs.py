@@ -1,7 +1,8 @@
 """Which bodies keep ``distance ≥ margin`` in which mode (docs/dsl.md, "Which pairs each
 mode checks").
 
-Bodies are robot links ('robot/link'), objects and obstacles (anything with geometry).
+Bodies are robot links ('robot/link'), objects and obstacles (anything with geometry); a
+named part of an obstacle is a body of its own ('bin/floor').
 Checked pairs: links of different robots, links × objects, links × obstacles, objects ×
 objects, objects × obstacles; a robot's own links only with ``collision.self_collision``
 (never adjacent links). ``collision.exclude`` removes pairs and ``collision.include`` adds
@@ -36,10 +37,11 @@ class CollisionPlan:
     """Pairs checked in every mode before contact exclusions."""
 
     def expand(self, ref: str) -> set[str]:
-        """Bodies a DSL collision reference names (a robot means all its links)."""
-        if ref in self.bodies:
-            return {ref}
-        return {b for b, k in self.bodies.items() if k == f"link:{ref}"}
+        """Bodies a DSL collision reference names (a robot means all its links, an obstacle
+        also its named parts 'obstacle/part')."""
+        out = {b for b, k in self.bodies.items() if k == f"link:{ref}"
+               or (k == "obstacle" and b.startswith(f"{ref}/"))}
+        return out | {ref} if ref in self.bodies else out
 
     def touching(self, world: World, grasp: Grasp) -> set[str]:
         """Bodies of the gripper that touch the object in ``grasp``: the links on the

@@ -304,6 +304,13 @@ class Checker:
     def obstacles(self) -> None:
         for i, ob in enumerate(self.t.obstacles):
             self._meshes(ob.geometry, ("obstacles", i, "geometry"))
+            seen: set[str] = set()
+            for k, g in enumerate(ob.geometry):
+                if g.name in seen:
+                    self.add(("obstacles", i, "geometry", k, "name"),
+                             f"duplicate part name '{g.name}' in obstacle '{ob.name}'")
+                if g.name:
+                    seen.add(g.name)
             self._frame_parent(ob.parent, ("obstacles", i, "parent"), "an obstacle")
 
     # references ----------------------------------------------------------------------
@@ -358,6 +365,14 @@ class Checker:
             if info is not None and tail not in info.links:
                 self.add(path, f"robot '{head}' has no link '{tail}'"
                          + did_you_mean(tail, info.links))
+            return
+        obstacle = next((ob for ob in self.t.obstacles if ob.name == head), None)
+        if tail and obstacle is not None:
+            parts = [g.name for g in obstacle.geometry if g.name]
+            if tail not in parts:
+                self.add(path, f"obstacle '{head}' has no part named '{tail}'"
+                         + (did_you_mean(tail, parts) if parts else
+                            "; name one of its geometry entries ({name: ..., box: ...})"))
             return
         bodies = set(self.n.objects) | self.n.obstacles | (set(self.n.robots) if robots else set())
         if tail or ref not in bodies:

@@ -223,7 +223,7 @@ class _Builder:
                 name = f"{ob.name}/geom{k}"
                 self.geometry.addGeometryObject(
                     pin.GeometryObject(name, 0, 0, base * se3(ob) * se3(g), _shape(g)))
-                self.owner[name] = ob.name
+                self.owner[name] = f"{ob.name}/{g.name}" if g.name else ob.name
                 if self.frames.moves(ob.parent):
                     self.moving_obstacles[name] = ob.parent
 

@@ -33,3 +33,48 @@ def test_busy_gripper_is_checked_against_other_objects(built) -> None:
     busy = _pairs(b, {"door": "closed", other.object: other.label})
     assert not any(("door" in p and set(p) & hand) for p in free)
     assert any(("door" in p and set(p) & hand) for p in busy)
+
+
+def test_a_named_part_as_support_keeps_the_rest_of_the_obstacle_checked() -> None:
+    """Only the bin's floor is exempt: the walls are checked while the cube is carried (the
+    whole-body support let a carried cube pass through them) and while it rests inside."""
+    from pathlib import Path
+
+    from reactdsl.graph.modes import expand
+    from reactdsl.spec import load_task, load_text
+    from reactdsl.world.assemble import assemble
+
+    path = Path(__file__).resolve().parents[1] / "fixtures" / "good" / "bin_support.yaml"
+
+    def pairs(text: str) -> dict[str, set[tuple[str, str]]]:
+        task = load_text(text, "t.yaml", path.parent)
+        world = assemble(task, path.parent)
+        cplan = plan(world)
+        return {m.label: set(cplan.pairs(world, m)) for m in expand(task).modes}
+
+    text = path.read_text()
+    assert load_task(path).obstacles[0].geometry[0].name == "floor"
+    parts = pairs(text)
+    for label in ("cube=top", "cube=in_bin"):
+        assert ("bin", "cube") in parts[label], label       # the walls
+        assert ("bin/floor", "cube") not in parts[label], label
+    assert ("bin/floor", "cube") in parts["cube=on_table"]
+    assert ("arm/wrist_3_link", "bin/floor") in parts["cube=on_table"]
+    whole = pairs(text.replace("support: [bin/floor]", "support: [bin]"))
+    assert ("bin", "cube") not in whole["cube=top"] and ("bin/floor", "cube") not in \
+        whole["cube=top"]
+
+
+def test_obstacle_parts_are_checked_references() -> None:
+    from pathlib import Path
+
+    import pytest
+
+    from reactdsl.spec import SpecError, load_text
+
+    path = Path(__file__).resolve().parents[1] / "fixtures" / "good" / "bin_support.yaml"
+    with pytest.raises(SpecError, match="obstacle 'bin' has no part named 'flor'; did you mean "
+                                        "'floor'"):
+        load_text(path.read_text().replace("[bin/floor]", "[bin/flor]"), "t.yaml", path.parent)
+    with pytest.raises(SpecError, match="obstacle 'stand' has no part named 'top'; name one of"):
+        load_text(path.read_text().replace("[stand]", "[stand/top]"), "t.yaml", path.parent)
