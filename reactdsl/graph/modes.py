@@ -185,6 +185,6 @@ def expand(task: TaskSpec) -> ModeGraph:
     start_cond = task.start.mode
     start = next((m.index for m in modes if all(
         (m.state(o) == s) if not isinstance(m.state(o), frozenset)
-        else (m.state(o) == frozenset({s})) for o, s in start_cond.items())), -1)
+        else (m.state(o) == frozenset(s.split(GRASP_SET))) for o, s in start_cond.items())), -1)
     goal = [m.index for m in modes if m.matches(task.goal.mode)]
     return ModeGraph(modes, transitions, start, goal, names)

@@ -6,17 +6,18 @@ from pydantic import Field, model_validator
 
 from .common import Float, Name, Strict
 from .constraints import ConstraintBody
-from .rules import Condition
+from .rules import Condition, StateRef
 
 
 class Start(Strict):
-    """The start mode gives every movable object a state (placement or grasp name). ``q`` pins
+    """The start mode gives every movable object a state (a placement, a grasp label, or
+    ``a+b`` for a two-hand grasp). ``q`` pins
     coordinates of the nominal start: 'robot/joint', 'robot/base_x' (``base_y``,
     ``base_yaw``) of a planar base, 'object' for a one-DoF object or 'object/x' (``y``,
     ``z``, ``yaw``, ``pitch``, ``roll``) for a free one. Random starts for training and
     evaluation are drawn in this mode."""
 
-    mode: dict[Name, Name]
+    mode: dict[Name, StateRef]
     q: dict[str, Float] = Field(default_factory=dict)
 
 

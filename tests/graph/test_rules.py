@@ -99,3 +99,11 @@ def test_contradictory_modes_are_reported_and_forbid_removes_them() -> None:
 def test_shipped_tasks_have_no_contradictory_modes(built, name: str) -> None:
     b = built(name)
     assert impossible_modes(b.sw, b.graph, b.lib) == []
+
+
+def test_the_start_may_be_a_two_hand_grasp() -> None:
+    text = FIXTURE.read_text().replace("start: {mode: {can: on_carrier, drawer: closed}}",
+                                       "start: {mode: {can: left_side+right_side, "
+                                       "drawer: closed}}")
+    graph = expand(load_text(text, "t.yaml", FIXTURE.parent))
+    assert graph.modes[graph.start].label == "drawer=closed, can=left_side+right_side"
