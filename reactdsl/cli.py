@@ -162,7 +162,7 @@ def graph(
     try:
         check_graph(g)
     except CompileError as exc:
-        err.print(f"{file}: warning: {exc.locate(task)}", markup=False, soft_wrap=True)
+        err.print(exc.locate(task).format(file, warning=True), markup=False, soft_wrap=True)
 
 
 def _load_or_exit(file: Path):

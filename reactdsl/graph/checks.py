@@ -39,9 +39,16 @@ class CompileError(Exception):
             self.problem = Problem(*where, dotted(self.path), self.message)
         return self
 
-    def format(self, file: object) -> str:
-        """One line: ``file:line:col: field: message`` once located, else ``file: error: …``."""
-        return str(self) if self.problem is not None else f"{file}: error: {self}"
+    def format(self, file: object, *, warning: bool = False) -> str:
+        """One line: ``file:line:col: field: message`` once located, else ``file: error: …``;
+        as a warning ``file:line:col: warning: field: message``."""
+        p = self.problem
+        if p is None:
+            return f"{file}: {'warning' if warning else 'error'}: {self}"
+        if not warning:
+            return str(self)
+        return Problem(p.file, p.line, p.column, "", f"warning: {dotted(self.path)}: "
+                       f"{self.message}").format()
 
     def __str__(self) -> str:
         if self.problem is not None:

@@ -141,3 +141,15 @@ def test_compile_errors_carry_the_position_of_their_construct(tmp_path: Path) ->
         "through pick, place and handover transitions; add grasps or placements that "
         "connect them")
     assert not (tmp_path / "out").exists()
+
+
+def test_graph_warns_with_the_position(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from reactdsl.cli import app
+
+    g = tmp_path / "g.yaml"
+    g.write_text(BASE + "start: {mode: {lever: closed}}\ngoal: {mode: {lever: open}}\n")
+    res = CliRunner().invoke(app, ["graph", str(g), "-o", str(tmp_path / "g.dot")])
+    assert res.exit_code == 0, res.output
+    assert f"{g}:10:7: warning: goal: no goal mode is reachable" in res.output
