@@ -43,22 +43,29 @@ def _path(sw: SymbolicWorld, name: str) -> PathT:
 def impossible_modes(sw: SymbolicWorld, graph: ModeGraph, lib: ConstraintLibrary, *,
                      tol: float = 1e-9) -> list[tuple[Mode, Constraint, float, dict[str, str]]]:
     """(mode, constraint, worst row value, fixing states) for every contradictory mode."""
-    depends: dict[str, tuple[list[int], bool]] = {}
+    index = {str(sw.q[i]): i for i in range(sw.world.nq)}
+    depends: dict[str, list[int] | None] = {}
+    worst_of: dict[tuple[str, tuple[float, ...]], float] = {}
     found = []
     for mode in graph.modes:
         fixed = _fixed(sw, mode)
         for c in lib.of(mode.index, level="position", bounds=False):
             if c.name not in depends:
-                on_q = [i for i, d in enumerate(ca.which_depends(c.expr, sw.q, 1, False)) if d]
-                depends[c.name] = (on_q, bool(ca.depends_on(c.expr, sw.t)))
-            on_q, on_t = depends[c.name]
-            if on_t or not set(on_q) <= set(fixed):
+                # the symbols the rows contain: one pass over the expression graph
+                used = [str(v) for v in ca.symvar(c.expr)]
+                depends[c.name] = None if any(u not in index for u in used) else sorted(
+                    index[u] for u in used)  # None: depends on t (or another symbol)
+            on_q = depends[c.name]
+            if on_q is None or not set(on_q) <= set(fixed):
                 continue
-            qs = ca.vertcat(*[sw.q[i] for i in on_q]) if on_q else ca.SX(0, 1)
-            vals = ca.DM([fixed[i][2] for i in on_q]) if on_q else ca.DM(0, 1)
-            expr = ca.substitute(c.expr, qs, ca.SX(vals)) if on_q else c.expr
-            v = np.asarray(ca.evalf(expr)).ravel()
-            worst = float(np.abs(v).max() if c.equality else v.max()) if v.size else 0.0
+            key = (c.name, tuple(fixed[i][2] for i in on_q))
+            if key not in worst_of:  # modes share placements: evaluate each combination once
+                fn = ca.Function("f", [sw.q[i] for i in on_q], [c.expr])
+                v = np.asarray(fn(*key[1])).ravel() if on_q else np.asarray(ca.evalf(c.expr))
+                v = v.ravel()
+                worst_of[key] = float(np.abs(v).max() if c.equality else v.max()) \
+                    if v.size else 0.0
+            worst = worst_of[key]
             if worst > tol:
                 states = {fixed[i][0]: fixed[i][1] for i in on_q}
                 found.append((mode, c, worst, states))
