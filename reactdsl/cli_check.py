@@ -90,6 +90,6 @@ def check(
         atomic_write_text(json_out, json.dumps(rep.to_json(), indent=1) + "\n")
     if bad:
         err.print(f"{file}: {len(bad)} mode(s) without a valid state in {tries} tries: "
-                  + ", ".join(m.label for m in bad), markup=False, soft_wrap=True)
+                  + "; ".join(m.label for m in bad), markup=False, soft_wrap=True)
         raise typer.Exit(1)
     say(f"{file}: every mode has valid states")

@@ -51,7 +51,7 @@ def test_cli_check(tmp_path: Path) -> None:
     assert "mode 0 (box=on_table): 0/30 accepted (0 %), 30 feasible; colliding: box x post " \
            "(30/30)" in res.output
     assert "grasp 'deep' is blocked by the gripper's own collision bodies (" in res.output
-    assert "2 mode(s) without a valid state in 30 tries: box=on_table, box=deep" in res.output
+    assert "2 mode(s) without a valid state in 30 tries: box=on_table; box=deep" in res.output
     data = json.loads(out.read_text())
     assert [m["accepted"] for m in data["modes"]][:2] == [0, 3]
     ok = CliRunner().invoke(app, ["check", str(ROOT / "tasks" / "lever.yaml"), "-o",
