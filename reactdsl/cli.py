@@ -85,7 +85,10 @@ def user_errors(file: Path | str | None) -> Iterator[None]:
         report(exc)
         raise typer.Exit(EXIT_INVALID) from None
     except ReactdslError as exc:
-        err.print(f"{where}error: {exc}", markup=False, soft_wrap=True)
+        # a compile-stage error names the construct's file:line:col itself
+        located = hasattr(exc, "locate") and file is not None
+        err.print(exc.format(file) if located else f"{where}error: {exc}", markup=False,
+                  soft_wrap=True)
         raise typer.Exit(EXIT_INVALID) from None
     except OSError as exc:
         if isinstance(exc, ConnectionError):  # a cluster that is not there: callers decide
@@ -138,7 +141,10 @@ def validate(
 
 @app.command()
 def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> None:
-    """Validate a task file and show what it declares: robots, joints kept, DoF of q."""
+    """Validate a task file and show what it declares: robots, joints kept, DoF of q, modes
+    and transitions."""
+    from .graph.describe import describe
+    from .graph.modes import expand
     from .spec.summary import summarize
 
     task = _load_or_exit(file)
@@ -155,6 +161,7 @@ def info(file: Annotated[Path, typer.Argument(help="Task file (YAML).")]) -> Non
     table.add_row("total", f"{s.placements} placements, {s.grasps} grasps, "
                   f"{s.constraints} extra constraints, {s.loops} loop closures", str(s.dof))
     out.print(table)
+    out.print(describe(expand(task), s), markup=False)
 
 
 @app.command(name="compile")
@@ -162,7 +169,7 @@ def compile_(
     file: Annotated[Path, typer.Argument(help="Task file (YAML).")],
     output: Annotated[Path | None, typer.Option(
         "--output", "-o", help="Folder for the library, graph.json and manifest.json "
-        "[default: build/<task name>].")] = None,
+        "[default: build/<task name> in the current folder].")] = None,
     flag: Annotated[list[str] | None, typer.Option(
         "--flag", help="C compiler flag (repeatable) [default: -O1].")] = None,
 ) -> None:
@@ -208,7 +215,7 @@ def graph(
     try:
         check_graph(g)
     except CompileError as exc:
-        err.print(f"{file}: warning: {exc}", markup=False, soft_wrap=True)
+        err.print(exc.locate(task).format(file, warning=True), markup=False, soft_wrap=True)
 
 
 def _load_or_exit(file: Path):
@@ -243,6 +250,7 @@ def schema(
     out.print(f"wrote {output}", markup=False)
 
 
+from . import cli_check  # noqa: E402,F401,I001  (registers check)
 from . import cli_learning  # noqa: E402,F401  (registers train, run, evaluate)
 
 

@@ -24,13 +24,13 @@ from . import __version__
 from .codegen import Library, build_library
 from .codegen.names import task_folder_name
 from .files import atomic_write_text
-from .graph.checks import check_graph, check_loops, check_selectors
+from .graph.checks import CompileError, check_graph, check_loops, check_selectors
 from .graph.collision_pairs import CollisionPlan, plan
+from .graph.consistency import check_modes
 from .graph.derivatives import derivative_function, stack_expr
 from .graph.export import graph_json
 from .graph.modes import ModeGraph, expand
-from .graph.stack import ConstraintLibrary
-from .graph.stack import build_library as build_constraints
+from .graph.stack import ConstraintLibrary, build_constraints
 from .graph.symbols import SymbolicWorld
 from .spec import TaskSpec, load_task
 from .spec.urdf import resolve
@@ -124,17 +124,21 @@ def compile_task(path: str | Path, out_dir: str | Path | None = None, *,
     say("assembling the world (URDFs, geometry)")
     world = assemble(task, task_dir)
     mark("assemble")
-    say("expanding modes")
-    graph = expand(task)
-    check_graph(graph)
-    mark("modes")
-    say("building constraints")
-    sw = SymbolicWorld(world)
-    lib = build_constraints(sw, graph)
-    check_selectors(sw, graph)
-    check_loops(sw, lib)
-    collisions = plan(world)
-    mark("constraints")
+    try:
+        say("expanding modes")
+        graph = expand(task)
+        check_graph(graph)
+        mark("modes")
+        say("building constraints")
+        sw = SymbolicWorld(world)
+        lib = build_constraints(sw, graph)
+        check_selectors(sw, graph)
+        check_loops(sw, lib)
+        check_modes(sw, graph, lib)
+        collisions = plan(world)
+        mark("constraints")
+    except CompileError as exc:
+        raise exc.locate(task) from None
     folder = Path(out_dir) if out_dir is not None else default_output(task)
     library = build_library(lambda: _functions(sw, graph, lib), name=task.name,
                             key_parts=key_parts(task, task_dir), out_dir=folder, flags=flags,

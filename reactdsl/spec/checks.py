@@ -11,12 +11,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import PathT, did_you_mean
-from .objects import ObjectSpec
+from .objects import FREE_COORDINATES, ObjectSpec
+from .rules import GRASP_SET, HELD
 from .task import TaskSpec
 from .urdf import UrdfError, UrdfInfo, near_file, read, resolve
 
 Issue = tuple[PathT, str]
-HELD = "held"
 
 
 @dataclass
@@ -44,6 +44,8 @@ class Checker:
         self.n = Names()
         self.issues: list[Issue] = []
         self.moving: set[str] = set()
+        self.carried: dict[str, str] = {}
+        """Frames fixed on a robot link -> that 'robot/link' (or 'robot/gripper')."""
 
     def add(self, path: PathT, msg: str) -> None:
         self.issues.append((path, msg))
@@ -51,7 +53,7 @@ class Checker:
     def run(self) -> list[Issue]:
         for step in (self.names, self.robots, self.frames, self.objects, self.grasps,
                      self.obstacles, self.constraints, self.loops, self.collision,
-                     self.start_goal):
+                     self.rules, self.start_goal):
             step()
         return self.issues
 
@@ -137,16 +139,29 @@ class Checker:
                              + did_you_mean(g.frame, info.links))
 
     # frames --------------------------------------------------------------------------
-    def _frame_parent(self, name: str, path: PathT) -> None:
+    def _frame_parent(self, name: str, path: PathT, what: str = "") -> None:
+        """A world frame: 'world' or a frame not fixed on a robot link; ``what`` names the
+        entry for the message when the frame rides a robot."""
         if name != "world" and name not in self.n.frames:
+            hint = ""
+            if "/" in name or name in self.n.objects:
+                hint = ("; objects and robot links cannot be used here, only 'world' and "
+                        "frames from 'frames' that are not fixed on a robot")
             self.add(path, f"unknown frame '{name}'"
-                     + did_you_mean(name, self.n.frames | {"world"}))
+                     + (hint or did_you_mean(name, self.n.frames | {"world"})))
+        elif name in self.carried and what:
+            self.add(path, f"frame '{name}' is fixed on robot link '{self.carried[name]}'; "
+                     f"{what} needs a frame in the world ('world' or a frame whose parents "
+                     "are not robot links)")
 
     def frames(self) -> None:
         parents = {f.name: f.parent for f in self.t.frames if f.name != "world"}
         reported: set[str] = set()
         for i, f in enumerate(self.t.frames):
-            self._frame_parent(f.parent, ("frames", i, "parent"))
+            if "/" in f.parent:
+                self._link_parent(f.parent, ("frames", i, "parent"))
+            else:
+                self._frame_parent(f.parent, ("frames", i, "parent"))
             if f.name == "world" or f.name in reported:
                 continue
             chain, cur = [f.name], f.parent
@@ -165,6 +180,30 @@ class Checker:
                     self.moving.add(f.name)
                     break
                 cur = next((g for g in self.t.frames if g.name == cur.parent), None)
+        for i, f in enumerate(self.t.frames):
+            chain, cur = {f.name}, f.parent
+            while cur in parents and cur not in chain:
+                chain.add(cur)
+                cur = parents[cur]
+            if "/" not in cur:
+                continue
+            self.carried[f.name] = cur
+            if f.motion is not None and (f.motion.linear or f.motion.angular):
+                self.add(("frames", i, "motion"), f"frame '{f.name}' is fixed on robot link "
+                         f"'{cur}' and moves with it; it cannot have a motion of its own")
+
+    def _link_parent(self, ref: str, path: PathT) -> None:
+        """A frame's parent with a '/': a link or gripper of a robot."""
+        head = ref.split("/", 1)[0]
+        if head in self.n.robots:
+            self.ref(ref, path)
+        elif head in self.n.objects:
+            self.add(path, f"'{ref}' is on object '{head}'; frames can be fixed on robot links "
+                     "and grippers only: give the object a handle there instead")
+        else:
+            self.add(path, f"'{ref}' is not a robot link or gripper; a frame's parent is "
+                     "'world', another frame, or 'robot/link'"
+                     + did_you_mean(head, self.n.robots))
 
     # objects -------------------------------------------------------------------------
     def objects(self) -> None:
@@ -172,7 +211,7 @@ class Checker:
             p: PathT = ("objects", i)
             self._unique(o.handles, (*p, "handles"), "handle")
             self._meshes(o.geometry, (*p, "geometry"))
-            self._frame_parent(o.joint.parent, (*p, "joint", "parent"))
+            self._frame_parent(o.joint.parent, (*p, "joint", "parent"), "an object's joint")
             if o.joint.parent in self.moving:
                 self.add((*p, "joint", "parent"), f"frame '{o.joint.parent}' moves; attach the "
                          "object to a static frame and ride the moving one with a 'surface' "
@@ -205,7 +244,21 @@ class Checker:
                     self.add((*pp, pl.kind), f"'{pl.kind}' placements are for free objects; "
                              f"a {o.joint.type} object uses 'q'")
                 elif pl.kind == "surface":
-                    self._frame_parent(pl.surface, (*pp, "surface"))
+                    self._surface(o.name, pl.surface, (*pp, "surface"))
+
+    def _surface(self, obj: str, ref: str, path: PathT) -> None:
+        """A surface: a world frame, another object, or a handle of another object."""
+        head, _, tail = ref.partition("/")
+        if head in self.n.robots:
+            self.add(path, f"'{ref}' is on robot '{head}'; a surface is 'world', a frame in the "
+                     "world, another object or 'object/handle'")
+        elif head not in self.n.objects:
+            self._frame_parent(ref, path, "a surface placement")
+        elif head == obj:
+            self.add(path, f"object '{obj}' cannot rest on itself")
+        elif tail and tail not in {h.name for h in self.n.objects[head].handles}:
+            handles = [h.name for h in self.n.objects[head].handles]
+            self.add(path, f"object '{head}' has no handle '{tail}'" + did_you_mean(tail, handles))
 
     def grasps(self) -> None:
         labels: set[str] = set()
@@ -260,7 +313,14 @@ class Checker:
     def obstacles(self) -> None:
         for i, ob in enumerate(self.t.obstacles):
             self._meshes(ob.geometry, ("obstacles", i, "geometry"))
-            self._frame_parent(ob.parent, ("obstacles", i, "parent"))
+            seen: set[str] = set()
+            for k, g in enumerate(ob.geometry):
+                if g.name in seen:
+                    self.add(("obstacles", i, "geometry", k, "name"),
+                             f"duplicate part name '{g.name}' in obstacle '{ob.name}'")
+                if g.name:
+                    seen.add(g.name)
+            self._frame_parent(ob.parent, ("obstacles", i, "parent"), "an obstacle")
 
     # references ----------------------------------------------------------------------
     def ref(self, ref: str, path: PathT, *, whole_robot: bool = False, joint: bool = False
@@ -315,6 +375,14 @@ class Checker:
                 self.add(path, f"robot '{head}' has no link '{tail}'"
                          + did_you_mean(tail, info.links))
             return
+        obstacle = next((ob for ob in self.t.obstacles if ob.name == head), None)
+        if tail and obstacle is not None:
+            parts = [g.name for g in obstacle.geometry if g.name]
+            if tail not in parts:
+                self.add(path, f"obstacle '{head}' has no part named '{tail}'"
+                         + (did_you_mean(tail, parts) if parts else
+                            "; name one of its geometry entries ({name: ..., box: ...})"))
+            return
         bodies = set(self.n.objects) | self.n.obstacles | (set(self.n.robots) if robots else set())
         if tail or ref not in bodies:
             what = "a robot, 'robot/link', an object or an obstacle" if robots else \
@@ -335,7 +403,7 @@ class Checker:
                         if (active is None or j in active) and j not in r.joints.locked]
         for o in self.t.objects:
             if o.joint.type == "free":
-                out += [f"{o.name}/{a}" for a in ("x", "y", "z", "roll", "pitch", "yaw")]
+                out += [f"{o.name}/{a}" for a in FREE_COORDINATES]
             elif o.joint.dof == 1:
                 out.append(o.name)
         return out
@@ -357,6 +425,10 @@ class Checker:
             self.ref(c.joint, (*p, "joint"), joint=True)
 
     def when(self, w, path: PathT) -> None:
+        if isinstance(w, list):
+            for k, item in enumerate(w):
+                self.when(item, (*path, k))
+            return
         for key in ("holding", "not_holding"):
             for k, name in enumerate(getattr(w, key)):
                 if name not in self.n.objects:
@@ -366,21 +438,44 @@ class Checker:
                     self.add((*path, key, k), f"object '{name}' has no grasps, so it is never held")
         self.mode_map(w.mode, path + ("mode",), held=True, complete=False)
 
-    def mode_map(self, mode: dict[str, str], path: PathT, *, held: bool, complete: bool) -> None:
-        for obj, state in mode.items():
+    def mode_map(self, mode: dict, path: PathT, *, held: bool, complete: bool) -> None:
+        for obj, want in mode.items():
             if obj not in self.n.objects:
                 self.add((*path, obj), f"unknown object '{obj}'"
                          + did_you_mean(obj, self.n.objects))
                 continue
-            states = self.n.states(obj, held=held)
-            if state not in states:
-                self.add((*path, obj), f"object '{obj}' has no state '{state}'"
-                         + did_you_mean(state, states))
+            options = want if isinstance(want, list) else [want]
+            for k, state in enumerate(options):
+                self.state(obj, state, (*path, obj, k) if isinstance(want, list)
+                           else (*path, obj), held=held)
         if complete:
             for obj, o in self.n.objects.items():
                 if o.joint.dof > 0 and obj not in mode:
                     states = ", ".join(sorted(self.n.states(obj, held=False)))
                     self.add(path, f"missing object '{obj}'; give its start state ({states})")
+
+    def state(self, obj: str, state: str, path: PathT, *, held: bool) -> None:
+        """One state word of a condition: a state of ``obj`` or, with '+', a grasp set."""
+        if GRASP_SET not in state:
+            states = self.n.states(obj, held=held)
+            if state not in states:
+                self.add(path, f"object '{obj}' has no state '{state}'"
+                         + did_you_mean(state, states))
+            return
+        parts = state.split(GRASP_SET)
+        grasps = {g.label: g for g in self.t.grasps if g.object == obj}
+        bad = [p for p in parts if p not in grasps]
+        if bad:
+            self.add(path, f"'{bad[0]}' in '{state}' is not a grasp of object '{obj}'"
+                     + did_you_mean(bad[0], grasps))
+        elif len(set(parts)) != len(parts):
+            self.add(path, f"'{state}' lists a grasp twice")
+        elif len({grasps[p].gripper for p in parts}) != len(parts):
+            self.add(path, f"the grasps in '{state}' share a gripper, so they never hold "
+                     "together")
+        elif len(parts) > self.n.objects[obj].max_grasps:
+            self.add(path, f"'{state}' has {len(parts)} grasps but object '{obj}' is held by at "
+                     f"most {self.n.objects[obj].max_grasps} (its max_grasps)")
 
     def constraints(self) -> None:
         self._unique(self.t.constraints, ("constraints",), "constraint")
@@ -395,12 +490,80 @@ class Checker:
             self.ref(lp.b, ("loops", i, "b"))
             if lp.a == lp.b:
                 self.add(("loops", i, "b"), "a loop closes two different frames; a = b here")
+                continue
+            ba, bb = self.rigid_body(lp.a), self.rigid_body(lp.b)
+            if ba is not None and ba == bb:
+                self.add(("loops", i, "b"), f"'{lp.a}' and '{lp.b}' are both on {ba}, one rigid "
+                         "body, so the loop is always closed or can never close; a loop joins "
+                         "frames on two different bodies (two arms' tools, a link and a fixed "
+                         "frame): remove it or move one end to another body")
+
+    def rigid_body(self, ref: str, depth: int = 0) -> str | None:
+        """The rigid body a reference is fixed on, described for messages ('the world', "link
+        'wrist_3_link' of robot 'arm'", "object 'lever'", "moving frame 'belt'"); None when a
+        name is unknown (reported elsewhere). Robot links joined by joints that are not in q
+        (fixed, locked or inactive) are one body; a fixed robot base is the world."""
+        if depth > 64:
+            return None
+        if ref == "world":
+            return "the world"
+        head, _, tail = ref.partition("/")
+        frames = {f.name: f for f in self.t.frames}
+        if not tail and ref in frames:
+            f = frames[ref]
+            if f.motion is not None and (f.motion.linear or f.motion.angular):
+                return f"moving frame '{ref}'"
+            return self.rigid_body(f.parent, depth + 1)
+        obstacle = next((ob for ob in self.t.obstacles if ob.name == ref), None)
+        if obstacle is not None:
+            return self.rigid_body(obstacle.parent, depth + 1)
+        if head in self.n.objects:
+            o = self.n.objects[head]
+            return f"object '{head}'" if o.joint.dof > 0 else self.rigid_body(o.joint.parent,
+                                                                                depth + 1)
+        r = next((r for r in self.t.robots if r.name == head), None)
+        info = self.n.urdf.get(head)
+        if r is None or info is None or not tail:
+            return None
+        link = next((g.frame for g in r.grippers if g.name == tail), tail)
+        kept = {j.split("/", 1)[1] for j in self.coordinates() if j.startswith(f"{head}/")}
+        by_child = {j.child: j for j in info.joints.values()}
+        seen: set[str] = set()
+        while link in by_child and link not in seen:
+            seen.add(link)
+            j = by_child[link]
+            if j.name in kept:
+                return f"link '{link}' of robot '{head}'"
+            link = j.parent
+        if r.base.joint == "planar":
+            return f"link '{link}' of robot '{head}' (its mobile base)"
+        return "the world"
 
     def collision(self) -> None:
         for key in ("exclude", "include"):
             for i, pair in enumerate(getattr(self.t.collision, key)):
                 for k, ref in enumerate(pair):
                     self.body(ref, ("collision", key, i, k))
+
+    def rules(self) -> None:
+        for i, cond in enumerate(self.t.rules.forbid):
+            self.mode_map(cond, ("rules", "forbid", i), held=True, complete=False)
+        for obj, per in self.t.rules.take.items():
+            p: PathT = ("rules", "take", obj)
+            o = self.n.objects.get(obj)
+            if o is None:
+                self.add(p, f"unknown object '{obj}'" + did_you_mean(obj, self.n.objects))
+                continue
+            grasps = [g for g in self.t.grasps if g.object == obj]
+            allowed = {g.label for g in grasps} | {g.gripper for g in grasps}
+            for placement, who in per.items():
+                if placement not in o.placements:
+                    self.add((*p, placement), f"object '{obj}' has no placement '{placement}'"
+                             + did_you_mean(placement, o.placements))
+                for k, name in enumerate(who):
+                    if name not in allowed:
+                        self.add((*p, placement, k), f"'{name}' is neither a grasp of '{obj}' "
+                                 "nor a gripper with one" + did_you_mean(name, allowed))
 
     def start_goal(self) -> None:
         self.mode_map(self.t.start.mode, ("start", "mode"), held=False, complete=True)

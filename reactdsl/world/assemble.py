@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ReactdslError
-from ..spec.objects import ObjectSpec
+from ..spec.objects import FREE_COORDINATES, ObjectSpec
 from ..spec.robot import PlanarLimits
 from ..spec.task import TaskSpec
 from ..spec.urdf import share_roots
@@ -29,8 +29,9 @@ from .moving_frames import FrameTree
 from .robots import limits_of, load_robot, with_limits
 from .transforms import se3
 
-FREE_AXES = (("x", pin.JointModelPX), ("y", pin.JointModelPY), ("z", pin.JointModelPZ),
-             ("yaw", pin.JointModelRZ), ("pitch", pin.JointModelRY), ("roll", pin.JointModelRX))
+FREE_AXES = tuple(zip(FREE_COORDINATES, (pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ,
+                                          pin.JointModelRZ, pin.JointModelRY, pin.JointModelRX),
+                      strict=True))
 """Free objects: translation, then R = Rz(yaw) Ry(pitch) Rx(roll) as a chain of joints."""
 
 
@@ -163,8 +164,21 @@ class _Builder:
 
     def static_frames(self) -> None:
         for f in self.task.frames:
-            if not self.frames.moves(f.name):
+            if not self.frames.moves(f.name) and self.frames.carrier(f.name) is None:
                 _add_frame(self.model, f.name, 0, _static_pose(self.frames, f.name, "frame"))
+
+    def link_frames(self) -> None:
+        """Frames fixed on robot links (parents first): pinocchio frames on the link's joint."""
+        todo = [f for f in self.task.frames if self.frames.carrier(f.name) is not None]
+        while todo:
+            ready = [f for f in todo if self.model.existFrame(f.parent)]
+            if not ready:
+                raise AssemblyError(f"frame '{todo[0].name}': parent '{todo[0].parent}' is not "
+                                    "a link or gripper of a robot")
+            for f in ready:
+                parent = self.model.frames[self.model.getFrameId(f.parent)]
+                _add_frame(self.model, f.name, parent.parentJoint, parent.placement * se3(f))
+            todo = [f for f in todo if f not in ready]
 
     def obj(self, o: ObjectSpec) -> None:
         j = o.joint
@@ -210,21 +224,36 @@ class _Builder:
                 name = f"{ob.name}/geom{k}"
                 self.geometry.addGeometryObject(
                     pin.GeometryObject(name, 0, 0, base * se3(ob) * se3(g), _shape(g)))
-                self.owner[name] = ob.name
+                self.owner[name] = f"{ob.name}/{g.name}" if g.name else ob.name
                 if self.frames.moves(ob.parent):
                     self.moving_obstacles[name] = ob.parent
 
     def build(self) -> World:
         self.static_frames()
         self.robots()
+        self.link_frames()
         for o in self.task.objects:
             self.obj(o)
         self.obstacles()
         coords = [self.coords[j] for j in range(1, self.model.njoints)]
         for g in self.geometry.geometryObjects:
             self.owner.setdefault(g.name, self.model.frames[g.parentFrame].name)
-        return World(self.task, self.model, self.geometry, coords, self.frames,
-                     self.owner, self.moving_obstacles)
+        world = World(self.task, self.model, self.geometry, coords, self.frames,
+                      self.owner, self.moving_obstacles)
+        self._body_poses(world)
+        return world
+
+    def _body_poses(self, world: World) -> None:
+        """Object and handle frames at the neutral configuration, for surfaces on objects."""
+        names = [n for o in self.task.objects for n in (o.name, *(f"{o.name}/{h.name}"
+                                                                   for h in o.handles))]
+        if not names:
+            return
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, world.neutral())
+        for n in names:
+            m = data.oMf[self.model.getFrameId(n)]
+            self.frames.body_poses[n] = (m.translation.copy(), m.rotation.copy())
 
 
 def assemble(task: TaskSpec, task_dir: Path) -> World:
