@@ -10,6 +10,7 @@ decisions i ≥ 2 with a_i ≠ a_{i−1} and a_i = a_{i−2}.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,6 +18,7 @@ import numpy as np
 from ..env.task_env import TaskEnv
 from ..sim.state import State
 from .policy.rollout import Decider
+from .step_tap import Probe, StepTap
 
 
 @dataclass
@@ -50,12 +52,19 @@ class EpisodeResult:
     min_distance: float
     """Smallest collision distance the controllers saw (m)."""
     trajectory: Trajectory | None = field(default=None, repr=False)
+    decision_log: list[tuple[float, int, np.ndarray]] = field(default_factory=list, repr=False)
+    """With ``record``: (t, action, Q-values) of every decision."""
+    extra: dict | None = None
+    """What the probes reported (``step_tap``), by probe name, plus their events."""
 
     def to_json(self) -> dict:
-        return {"success": self.success, "time_s": self.time_s, "decisions": self.decisions,
-                "actions": self.actions, "modes": self.modes,
-                "back_and_forth": self.back_and_forth, "braked": self.braked,
-                "clipped": self.clipped, "min_distance": self.min_distance}
+        out = {"success": self.success, "time_s": self.time_s, "decisions": self.decisions,
+               "actions": self.actions, "modes": self.modes,
+               "back_and_forth": self.back_and_forth, "braked": self.braked,
+               "clipped": self.clipped, "min_distance": self.min_distance}
+        if self.extra:
+            out.update({k: v for k, v in self.extra.items() if k != "min_distance_series"})
+        return out
 
 
 def back_and_forth(actions: list[int]) -> int:
@@ -64,10 +73,19 @@ def back_and_forth(actions: list[int]) -> int:
 
 
 def run_episode(env: TaskEnv, decider: Decider, *, start: State | None = None,
-                seed: int | None = None, record: bool = False) -> EpisodeResult:
+                seed: int | None = None, record: bool = False,
+                probes: Sequence[Probe] = ()) -> EpisodeResult:
+    """``record``: keep the trajectory (from the start state on) and the decisions;
+    ``probes`` run after every control step (disturbances, measurements)."""
     options = {"state": start} if start is not None else None
     obs, info = env.reset(seed=seed, options=options)
-    env.recorder = [] if record else None
+    env.recorder = StepTap(env, probes, record) if probes or record else None
+    if record:
+        s0 = env.state
+        list.append(env.recorder, (s0.t, s0.q.copy(), s0.qd.copy(), s0.mode))
+    for p in probes:
+        p.start(env)
+    log: list[tuple[float, int, np.ndarray]] = []
     modes = [info["mode_label"]]
     actions: list[int] = []
     braked = clipped = 0
@@ -75,8 +93,11 @@ def run_episode(env: TaskEnv, decider: Decider, *, start: State | None = None,
     done = info["is_success"]
     truncated = False
     while not done and not truncated:
-        a = decider.decide(obs).action
+        d = decider.decide(obs)
+        a = d.action
         actions.append(a)
+        if record:
+            log.append((float(env.state.t), a, np.asarray(d.q_values, dtype=float).copy()))
         obs, _, done, truncated, info = env.step(a)
         braked += info["braked"]
         clipped += info["clipped"]
@@ -88,6 +109,26 @@ def run_episode(env: TaskEnv, decider: Decider, *, start: State | None = None,
         rec = env.recorder or []
         traj = Trajectory(np.array([r[0] for r in rec]), np.array([r[1] for r in rec]),
                           np.array([r[2] for r in rec]), np.array([r[3] for r in rec]))
-        env.recorder = None
+    env.recorder = None
+    extra = probe_reports(probes) if probes else None
     return EpisodeResult(bool(done), float(env.state.t), len(actions), actions, modes,
-                         back_and_forth(actions), braked, clipped, float(min_d), traj)
+                         back_and_forth(actions), braked, clipped, float(min_d), traj, log,
+                         extra)
+
+
+def probe_reports(probes: Sequence[Probe]) -> dict:
+    """Each probe's report under its name; events and added obstacles gathered in time
+    order."""
+    out: dict = {}
+    events: list[dict] = []
+    added: list[dict] = []
+    for p in probes:
+        rep = dict(p.report())
+        events += rep.pop("events", [])
+        added += rep.pop("added_obstacles", [])
+        if "min_distance_series" in rep:
+            out["min_distance_series"] = rep.pop("min_distance_series")
+        out[p.name] = rep
+    out["events"] = sorted(events, key=lambda e: e["t"])
+    out["added_obstacles"] = added
+    return out

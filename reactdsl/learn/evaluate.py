@@ -84,19 +84,35 @@ def _init(task: str, policy: str, build_dir: str | None, rollout: RolloutConfig)
     _WORKER.update(env=env, decider=Decider(pol, env, rollout))
 
 
-def _trial(args: tuple[int, int]) -> EpisodeResult:
+@dataclass(frozen=True)
+class TrialOptions:
+    """Disturbance of a trial (``disturb``), its undisturbed duration, and where to write
+    a replay page when it fails."""
+
+    disturb: Any = None
+    reference_s: float = 60.0
+    html_failures: str | None = None
+
+
+def _trial(args: tuple) -> EpisodeResult:
     from .episode import run_episode
 
-    seed, i = args
+    seed, i, *rest = args
     env = _WORKER["env"]
     start = env.sampler.sample(np.random.default_rng([seed, i]))
-    return run_episode(env, _WORKER["decider"], start=start)
+    if not rest:
+        return run_episode(env, _WORKER["decider"], start=start)
+    from .disturb.trial import disturbed_trial
+
+    return disturbed_trial(env, _WORKER["decider"], start, seed, i, rest[0])
 
 
 def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: int = 0,
              rollout: RolloutConfig | None = None, workers: int | None = None,
-             build_dir: str | Path | None = None, progress: bool = True) -> Evaluation:
-    """Run ``trials`` episodes; ``rollout`` None: the task's ``learning.rollout``."""
+             build_dir: str | Path | None = None, progress: bool = True,
+             options: list[TrialOptions] | None = None) -> Evaluation:
+    """Run ``trials`` episodes; ``rollout`` None: the task's ``learning.rollout``;
+    ``options[i]``: trial i's disturbance and measurements (``disturb.trial``)."""
     from ..compiler import compile_task
     from .policy import Policy, RolloutConfig
 
@@ -108,7 +124,8 @@ def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: i
     args = (str(task), str(policy), None if build_dir is None else str(build_dir), rollout)
     results: list[EpisodeResult] = []
     t0 = time.perf_counter()
-    jobs = [(seed, i) for i in range(trials)]
+    jobs: list[tuple] = [(seed, i) if options is None else (seed, i, options[i])
+                         for i in range(trials)]
     with _progress(progress, trials, "evaluating") as advance:
         if n_workers == 1:
             _init(*args)

@@ -1,0 +1,106 @@
+"""Disturbance ``obstacle``: a sphere appears in front of the moving gripper.
+
+At a random time (uniform in [0.1, 0.9] of the undisturbed episode's duration), at the first
+control step from then on at which a gripper moves (speed ≥ 2 cm/s; the fastest one), a
+sphere of radius r appears on the gripper's path: at p + v̂ (r + m + ℓ), with p, v the
+gripper's position and velocity, m the collision margin and ℓ = max(5 cm, v · 0.5 s) the
+distance it would travel in half a second. It must not touch anything when it appears (every
+body ≥ m + 1 cm away on the true shapes; otherwise ℓ grows by half, twice, and then the next
+try is 10 steps later). The policy is not told; the controllers get its collision rows
+(``TaskEnv.add_obstacle``), rollouts included.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from ...viz.replay_scene import Poser, collision_bodies
+
+if TYPE_CHECKING:
+    from ...env.task_env import TaskEnv
+
+NAME = "appearing_sphere"
+MIN_SPEED = 0.02
+"""m/s: slower grippers do not count as moving."""
+
+
+class AppearingObstacle:
+    name = "obstacle"
+
+    def __init__(self, rng: np.random.Generator, reference_s: float, radius: float = 0.05):
+        self.radius = radius
+        self.at = float(rng.uniform(0.1, 0.9)) * reference_s
+
+    def start(self, env: TaskEnv) -> None:
+        self.appeared_t: float | None = None
+        self.centre: list[float] | None = None
+        self.events: list[dict[str, Any]] = []
+        self.added: list[dict[str, Any]] = []
+        self._next_try = self.at
+        w = env.compiled.world
+        self._grippers = [w.model.getFrameId(f"{r.name}/{g.name}")
+                          for r in w.task.robots for g in r.grippers]
+        self._data = w.model.createData()
+        self._bodies = collision_bodies(w)
+        self._poser = Poser(w)
+
+    def _gripper(self, env: TaskEnv) -> tuple[np.ndarray, np.ndarray] | None:
+        model, data, s = env.compiled.world.model, self._data, env.state
+        pin.forwardKinematics(model, data, s.q, s.qd)
+        best = None
+        for fid in self._grippers:
+            v = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+            if best is None or np.linalg.norm(v) > np.linalg.norm(best[1]):
+                best = (pin.updateFramePlacement(model, data, fid).translation.copy(), v.copy())
+        return best
+
+    def _clear(self, env: TaskEnv, centre: np.ndarray, need: float) -> bool:
+        s = env.state
+        sphere = coal.Sphere(self.radius)
+        tf = coal.Transform3s(np.eye(3), centre)
+        req = coal.DistanceRequest()
+        for b, pose in zip(self._bodies, self._poser.poses(self._bodies, s.q, s.t),
+                           strict=True):
+            if b.shape is None:
+                continue
+            res = coal.DistanceResult()
+            d = coal.distance(sphere, tf, b.shape, coal.Transform3s(pose[:3, :3], pose[:3, 3]),
+                              req, res)
+            if d < need:
+                return False
+        return True
+
+    def after_step(self, env: TaskEnv) -> None:
+        if self.appeared_t is not None or env.state.t < self._next_try - 1e-9:
+            return
+        g = self._gripper(env)
+        if g is None:
+            return
+        p, v = g
+        speed = float(np.linalg.norm(v))
+        if speed < MIN_SPEED:
+            return
+        margin = env.compiled.task.collision.margin
+        lead = max(0.05, 0.5 * speed)
+        for grow in (1.0, 1.5, 2.25):
+            c = p + v / speed * (self.radius + margin + lead * grow)
+            if self._clear(env, c, margin + 0.01):
+                desc = {"name": NAME, "xyz": [float(x) for x in c],
+                        "geometry": [{"sphere": self.radius}]}
+                env.add_obstacle(desc)
+                self.appeared_t, self.centre = env.state.t, desc["xyz"]
+                self.events.append({"t": env.state.t, "kind": "obstacle",
+                                    "text": f"sphere r = {self.radius} m appears "
+                                            f"{self.radius + margin + lead * grow:.2f} m ahead"})
+                self.added.append({"t": env.state.t, "obstacle": desc})
+                return
+        self._next_try = env.state.t + 10 * env.sim.dt
+
+    def report(self) -> dict[str, Any]:
+        return {"planned_s": self.at, "appeared_s": self.appeared_t,
+                "applied": self.appeared_t is not None, "centre": self.centre,
+                "radius_m": self.radius, "events": self.events, "added_obstacles": self.added}

@@ -1,0 +1,91 @@
+"""The reactivity protocol: the undisturbed evaluation, then each disturbance, same starts.
+
+Trial i of every run starts from the same valid random state (``default_rng([seed, i])``)
+and uses the same policy and decisions. The undisturbed run comes first: its trial
+durations time the obstacle and the pushes (uniform in [0.1, 0.9] of it), so they happen
+while the robot is working. Each run reports success, execution time, the smallest
+true-shape clearance, penetrations and the largest hard-row violation (``measure``), and how
+often the disturbance happened (a drop needs a grasp that lasts ``drop_after_s``; an
+episode can end first), with success counted over those trials too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..evaluate import Evaluation, TrialOptions, evaluate
+from . import DisturbSpec
+
+
+def _stat(values: list[float]) -> dict[str, float | None]:
+    if not values:
+        return {"mean": None, "median": None, "min": None, "max": None}
+    return {"mean": float(np.mean(values)), "median": float(np.median(values)),
+            "min": float(np.min(values)), "max": float(np.max(values))}
+
+
+def summarise(ev: Evaluation, kind: str) -> dict[str, Any]:
+    """The protocol's figures of one run (``kind``: 'none' or a disturbance)."""
+    trials = ev.trials
+    m = [r.extra["measure"] for r in trials]
+    out: dict[str, Any] = {
+        "disturbance": kind, "trials": len(trials), "success_rate": ev.success_rate,
+        "time_s": _stat([r.time_s for r in trials if r.success]),
+        "min_clearance_m": float(min(x["min_clearance_m"] for x in m)),
+        "episodes_with_penetration": int(sum(x["penetration_steps"] > 0 for x in m)),
+        "max_penetration_m": float(max(x["max_penetration_m"] for x in m)),
+        "episodes_below_margin": int(sum(x["below_margin_steps"] > 0 for x in m)),
+        "max_violation": float(max(x["max_violation"] for x in m)),
+        "wall_s": ev.wall_s, "workers": ev.workers,
+    }
+    if kind == "none":
+        return out
+    d = [r.extra[kind] for r in trials]
+    applied = [i for i, x in enumerate(d) if x["applied"]]
+    out["applied"] = len(applied)
+    out["success_when_applied"] = (float(np.mean([trials[i].success for i in applied]))
+                                   if applied else None)
+    if kind == "drop":
+        gaps = [x["drop_to_regrasp_s"] for x in d if x["drop_to_regrasp_s"] is not None]
+        out["regrasped"] = len(gaps)
+        out["drop_to_regrasp_s"] = _stat(gaps)
+    elif kind == "push":
+        out["pushes"] = int(sum(x["applied"] for x in d))
+        out["applied"] = int(sum(x["applied"] > 0 for x in d))
+        hit = [i for i, x in enumerate(d) if x["applied"] > 0]
+        out["success_when_applied"] = (float(np.mean([trials[i].success for i in hit]))
+                                       if hit else None)
+    return out
+
+
+def run_protocol(task: str | Path, policy: str | Path, kinds: list[str], *, trials: int,
+                 seed: int = 0, rollout=None, workers: int | None = None,
+                 spec: DisturbSpec | None = None, html_failures: Path | None = None,
+                 progress: bool = True, say=print) -> dict[str, Any]:
+    """{'undisturbed': figures, <kind>: figures, ...} and each run's trials."""
+    base_spec = spec or DisturbSpec()
+    html = None if html_failures is None else str(html_failures)
+    say("undisturbed")
+    base = evaluate(task, policy, trials=trials, seed=seed, rollout=rollout, workers=workers,
+                    progress=progress,
+                    options=[TrialOptions(DisturbSpec("none"), 60.0, html)] * trials)
+    refs = [r.time_s for r in base.trials]
+    runs = {"undisturbed": summarise(base, "none")}
+    per_trial = {"undisturbed": [r.to_json() for r in base.trials]}
+    for kind in kinds:
+        say(kind)
+        s = replace(base_spec, kind=kind)
+        ev = evaluate(task, policy, trials=trials, seed=seed, rollout=rollout, workers=workers,
+                      progress=progress,
+                      options=[TrialOptions(s, refs[i], html) for i in range(trials)])
+        runs[kind] = summarise(ev, kind)
+        per_trial[kind] = [r.to_json() for r in ev.trials]
+    return {"task": str(task), "policy": str(policy), "seed": seed, "trials": trials,
+            "rollout": base.rollout, "settings": {
+                "drop_after_s": base_spec.drop_after_s,
+                "obstacle_radius_m": base_spec.obstacle_radius,
+                "pushes": base_spec.pushes}, "summary": runs, "per_trial": per_trial}

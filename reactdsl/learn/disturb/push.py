@@ -1,0 +1,77 @@
+"""Disturbance ``push``: velocity impulses on random robot joints at random times.
+
+``count`` pushes (3 by default) at times uniform in [0.1, 0.9] of the undisturbed episode's
+duration. A push picks one or two random robot joints j and adds Δq̇_j = ±u v_max,j with
+u ~ U(0.5, 1). The impulse is projected onto the motions the tracked mode allows,
+Δ ← (I − J⁺J) Δ with J the mode's equality rows (position rows' Jacobian and velocity rows),
+so a held part moves with the gripper (a push that tears the grasp open would be a drop, which
+has its own protocol), then scaled down until every |q̇_i| ≤ v_max,i: within the velocity
+limits.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from ...env.task_env import TaskEnv
+
+
+class Push:
+    name = "push"
+
+    def __init__(self, rng: np.random.Generator, reference_s: float, count: int = 3):
+        self.rng = rng
+        self.times = sorted(float(rng.uniform(0.1, 0.9)) * reference_s for _ in range(count))
+
+    def start(self, env: TaskEnv) -> None:
+        self.done: list[dict[str, Any]] = []
+        self.events: list[dict[str, Any]] = []
+        coords = env.compiled.world.coordinates
+        self.robot = np.flatnonzero([c.owner != "object" for c in coords])
+        self.vmax = np.array([c.velocity for c in coords], dtype=float)
+        self.names = [c.name for c in coords]
+
+    def _impulse(self, env: TaskEnv) -> tuple[np.ndarray, list[int]]:
+        n = len(self.vmax)
+        k = int(self.rng.integers(1, 3))
+        joints = [int(j) for j in self.rng.choice(self.robot, size=min(k, len(self.robot)),
+                                                  replace=False)]
+        raw = np.zeros(n)
+        for j in joints:
+            raw[j] = self.rng.choice([-1.0, 1.0]) * self.rng.uniform(0.5, 1.0) * self.vmax[j]
+        s = env.state
+        out = env.controller.evaluate(s.mode, s.q, s.qd, s.t)
+        rows = env.controller.rows
+        jac = np.asarray(out[1])[rows.position[s.mode].equality]
+        big_g = np.asarray(out[5])[rows.velocity[s.mode].equality]
+        a = np.vstack([jac.reshape(-1, n), big_g.reshape(-1, n)])
+        if len(a):
+            raw = raw - np.linalg.pinv(a) @ (a @ raw)
+        return raw, joints
+
+    def after_step(self, env: TaskEnv) -> None:
+        if len(self.done) >= len(self.times) or env.state.t < self.times[len(self.done)] - 1e-9:
+            return
+        delta, joints = self._impulse(env)
+        qd = env.state.qd
+        # largest s ∈ [0, 1] with |qd + s Δ| ≤ v_max in every coordinate
+        s = 1.0
+        for i in np.flatnonzero(np.abs(delta) > 1e-12):
+            lim = self.vmax[i] if delta[i] > 0 else -self.vmax[i]
+            room = (lim - qd[i]) / delta[i]
+            s = min(s, max(0.0, room))
+        new = qd + s * delta
+        env.sim.set_state(qd=new)
+        size = float(np.abs(s * delta).max(initial=0.0))
+        self.done.append({"t": env.state.t, "joints": [self.names[j] for j in joints],
+                          "max_dqd": size})
+        self.events.append({"t": env.state.t, "kind": "push",
+                            "text": f"push on {', '.join(self.names[j] for j in joints)} "
+                                    f"(max |Δq̇| {size:.2f})"})
+
+    def report(self) -> dict[str, Any]:
+        return {"planned_s": self.times, "pushes": self.done, "applied": len(self.done),
+                "events": self.events}
