@@ -21,6 +21,17 @@ class Executor(StrEnum):
     ray = "ray"
 
 
+class Disturb(StrEnum):
+    drop = "drop"
+    obstacle = "obstacle"
+    push = "push"
+
+
+class Meshes(StrEnum):
+    collision = "collision"
+    visual = "visual"
+
+
 @contextmanager
 def _user_errors(file: Path):
     """Bad input of any kind: a clear message and exit code 2, never a traceback."""
@@ -114,12 +125,22 @@ def run(
         "as .npz [default: <policy folder>/run-seed<N>.npz].")] = None,
     plot: Annotated[Path | None, typer.Option(help="Draw the episode (.png or .svg) "
                                               "[default: beside the trajectory].")] = None,
+    html: Annotated[Path | None, typer.Option(
+        "--html", help="Write a 3D replay: one self-contained HTML file (robot, objects, "
+        "obstacles, the animated episode, a timeline of mode and controller); opens offline "
+        "in any browser. The timeline and mode-path pictures go beside it.")] = None,
+    html_meshes: Annotated[Meshes, typer.Option(
+        help="Robot meshes of the replay: the URDFs' collision meshes (small files) or "
+        "their visual meshes.")] = Meshes.collision,
 ) -> None:
-    """Run the policy for one episode: success, time, mode sequence, trajectory file."""
+    """Run the policy for one episode: success, time, mode sequence, trajectory file, and
+    pictures of the run (timeline: mode, controller, Q-values, minimum distance; the mode
+    graph with the path taken)."""
     import numpy as np
 
     from .compiler import compile_task
     from .env.task_env import TaskEnv
+    from .learn.disturb import Measure
     from .learn.episode import run_episode
     from .learn.policy import Decider, Policy, RolloutConfig
     from .learn.start_file import load_start
@@ -134,7 +155,8 @@ def run(
         decider = Decider(pol, env, RolloutConfig.from_spec(compiled.task.learning,
                                                             enabled=rollout))
         with err.status("running the episode", spinner="dots"):
-            res = run_episode(env, decider, start=state, record=True)
+            res = run_episode(env, decider, start=state, record=True,
+                              probes=[Measure(series=True)])
     stem = f"run-{start.stem}" if start is not None else f"run-seed{seed}"
     traj_path = trajectory or policy.parent / f"{stem}.npz"
     res.trajectory.save(traj_path, actions=np.array(res.actions, dtype=np.int64))
@@ -152,8 +174,36 @@ def run(
     out.print("actions: " + ", ".join(pol.actions.label(a) for a in res.actions), markup=False,
               soft_wrap=True)
     out.print(f"trajectory: {traj_path}   picture: {plot_path}", markup=False)
+    pictures = _run_pictures(compiled, pol, res, file, html, html_meshes,
+                             traj_path.with_name(traj_path.stem))
+    out.print("  ".join(f"{k}: {v}" for k, v in pictures.items()), markup=False,
+              soft_wrap=True)
     if not res.success:
         raise typer.Exit(1)
+
+
+def _run_pictures(compiled, pol, res, file: Path, html: Path | None, meshes: Meshes,
+                  stem: Path) -> dict[str, Path]:
+    """Timeline and mode-path pictures (beside the replay, else beside the trajectory) and
+    the replay page when asked for."""
+    from .viz.modegraph import render
+    from .viz.replay import write_replay
+    from .viz.run_record import RunRecord
+    from .viz.timeline import plot_timeline
+
+    rec = RunRecord.from_episode(compiled, pol.actions, res)
+    base = html.with_name(html.stem) if html is not None else stem
+    done: dict[str, Path] = {}
+    done["timeline"] = plot_timeline(Path(f"{base}-timeline.png"), rec,
+                                     compiled.task.collision.margin)
+    modes = Path(f"{base}-modes.png")
+    render(compiled.graph, modes, f"{compiled.task.name}: modes taken", rec.mode_path())
+    done["mode path"] = modes
+    if html is not None:
+        with err.status("writing the replay", spinner="dots"):
+            done["replay"] = write_replay(html, compiled, rec, meshes=meshes.value,
+                                          task_dir=file.resolve().parent)
+    return done
 
 
 @app.command()
@@ -167,17 +217,41 @@ def evaluate(
     workers: Annotated[int | None, typer.Option(help="Worker processes [default: all "
                                                 "cores].")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="JSON report "
-                      "[default: <policy folder>/evaluation-seed<N>.json].")] = None,
+                      "[default: <policy folder>/evaluation-seed<N>.json, with --disturb "
+                      "reactivity-seed<N>.json].")] = None,
+    disturb: Annotated[list[Disturb] | None, typer.Option(
+        "--disturb", help="Also run the trials under a disturbance (repeat for several), "
+        "beside the undisturbed run from the same starts: drop (the held part falls back to "
+        "its start placement), obstacle (a sphere appears in front of the moving gripper), "
+        "push (velocity impulses on random joints).")] = None,
+    drop_after: Annotated[float, typer.Option(min=0.0, help="drop: seconds from the first "
+                                              "grasp to the drop.")] = 2.0,
+    obstacle_radius: Annotated[float, typer.Option(min=0.001, help="obstacle: sphere radius "
+                                                   "(m).")] = 0.05,
+    pushes: Annotated[int, typer.Option(min=1, help="push: impulses per episode.")] = 3,
+    html_failures: Annotated[Path | None, typer.Option(
+        "--html-failures", help="Write a 3D replay page (HTML) of every failed trial into "
+        "this folder.")] = None,
 ) -> None:
-    """Success rate and execution time from random valid starts (60 s limit by default)."""
+    """Success rate and execution time from random valid starts (60 s limit by default);
+    with --disturb, the reactivity protocol (success, time, clearance, violations)."""
     from .compiler import compile_task
+    from .learn.evaluate import TrialOptions
     from .learn.evaluate import evaluate as run_evaluate
     from .learn.policy import RolloutConfig
 
+    if disturb:
+        _evaluate_disturbed(file, policy, trials, seed, rollout, workers, output,
+                            list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,
+                            html_failures)
+        return
     with _user_errors(file):
         compiled = compile_task(file)
         cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout)
-        ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers)
+        opts = None if html_failures is None else \
+            [TrialOptions(None, 60.0, str(html_failures))] * trials
+        ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers,
+                          options=opts)
     s = ev.summary()
     path = output or policy.parent / f"evaluation-seed{seed}{'' if rollout else '-greedy'}.json"
     atomic_write_text(path, json.dumps(ev.to_json(), indent=1) + "\n")
@@ -196,5 +270,53 @@ def evaluate(
     table.add_row("braked / clipped controller steps",
                   f"{s['braked_steps']} / {s['clipped_steps']}")
     table.add_row("wall time (s)", f"{s['wall_s']:.0f} on {s['workers']} worker(s)")
+    out.print(table)
+    out.print(f"report: {path}", markup=False)
+
+
+def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int, rollout: bool,
+                        workers: int | None, output: Path | None, kinds: list[Disturb],
+                        drop_after: float, obstacle_radius: float, pushes: int,
+                        html_failures: Path | None) -> None:
+    from .compiler import compile_task
+    from .learn.disturb import DisturbSpec
+    from .learn.disturb.protocol import run_protocol
+    from .learn.policy import RolloutConfig
+
+    with _user_errors(file):
+        compiled = compile_task(file)
+        cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout)
+        spec = DisturbSpec("none", drop_after, obstacle_radius, pushes)
+        rep = run_protocol(file, policy, [k.value for k in kinds], trials=trials, seed=seed,
+                           rollout=cfg, workers=workers, spec=spec, html_failures=html_failures,
+                           say=lambda m: err.print(f"run: {m}", markup=False))
+    path = output or policy.parent / f"reactivity-seed{seed}{'' if rollout else '-greedy'}.json"
+    atomic_write_text(path, json.dumps(rep, indent=1) + "\n")
+    runs = rep["summary"]
+    table = Table(title=f"{compiled.task.name}: {trials} random starts, rollout "
+                  f"{'on' if cfg.enabled else 'off'}, same starts in every column",
+                  title_justify="left")
+    table.add_column("measure")
+    for name in runs:
+        table.add_column(name, justify="right")
+    fmt = (lambda v, f="{:.1f}": "-" if v is None else f.format(v))  # noqa: E731
+    rows = [
+        ("success", lambda r: f"{100 * r['success_rate']:.1f} %"),
+        ("disturbed trials / success among them", lambda r: "-" if "applied" not in r else
+         f"{r['applied']} / " + fmt(None if r["success_when_applied"] is None
+                                   else 100 * r["success_when_applied"], "{:.1f} %")),
+        ("execution time mean / median (s)",
+         lambda r: f"{fmt(r['time_s']['mean'])} / {fmt(r['time_s']['median'])}"),
+        ("min clearance, true shapes (m)", lambda r: f"{r['min_clearance_m']:.4f}"),
+        ("episodes with penetration (max depth m)",
+         lambda r: f"{r['episodes_with_penetration']} ({r['max_penetration_m']:.4f})"),
+        ("episodes closer than the margin", lambda r: str(r["episodes_below_margin"])),
+        ("max hard-row violation", lambda r: f"{r['max_violation']:.2e}"),
+        ("drop to re-grasp mean / max (s)", lambda r: "-" if "drop_to_regrasp_s" not in r
+         else f"{fmt(r['drop_to_regrasp_s']['mean'])} / {fmt(r['drop_to_regrasp_s']['max'])}"),
+        ("wall time (s)", lambda r: f"{r['wall_s']:.0f}"),
+    ]
+    for label, cell in rows:
+        table.add_row(label, *(cell(r) for r in runs.values()))
     out.print(table)
     out.print(f"report: {path}", markup=False)

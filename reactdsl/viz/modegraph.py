@@ -37,6 +37,19 @@ _NODE_FILL = "#ffffff"
 _HELD_TEXT = "#a04000"
 _EDGE = "#8a8a8a"
 _REGRASP_EDGE = "#8e44ad"
+_PATH = "#e67e22"
+"""Transitions (and modes) an episode took."""
+
+
+def path_edges(path: Sequence[int]) -> dict[tuple[int, int], list[int]]:
+    """Undirected transition -> the step numbers (1, 2, …) at which a mode path took it."""
+    out: dict[tuple[int, int], list[int]] = {}
+    step = 0
+    for a, b in zip(path, path[1:], strict=False):
+        if a != b:
+            step += 1
+            out.setdefault((min(a, b), max(a, b)), []).append(step)
+    return out
 
 
 # --------------------------------------------------------------------------- labels
@@ -173,7 +186,7 @@ def _dot_quote(text: str) -> str:
     return f'"{body}"'
 
 
-def to_dot(graph: ModeGraph, title: str) -> str:
+def to_dot(graph: ModeGraph, title: str, path: Sequence[int] = ()) -> str:
     """Graphviz DOT text of the mode graph: one box per mode labelled with its object states
     (one line per object), the start mode bold and blue, goal modes double-bordered and
     green, undirected edges (handover steps dashed purple), one ``rank=same`` group per
@@ -201,8 +214,13 @@ def to_dot(graph: ModeGraph, title: str) -> str:
             if i not in graph.goal:
                 attrs.append(f'fillcolor="{_START_FILL}"')
         out.append(f"  m{i} [{', '.join(attrs)}];")
+    taken = path_edges(path)
     for a, b in graph.transitions:
         extra = f' [style=dashed, color="{_REGRASP_EDGE}"]' if _is_regrasp(graph, a, b) else ""
+        steps = taken.get((min(a, b), max(a, b)))
+        if steps:
+            extra = (f' [color="{_PATH}", penwidth=3, '
+                     f'label={_dot_quote(",".join(map(str, steps)))}]')
         out.append(f"  m{a} -- m{b}{extra};")
     out.append("}")
     return "\n".join(out) + "\n"
@@ -223,7 +241,7 @@ def _font_size(n_modes: int) -> float:
     return 8.0
 
 
-def _figure(graph: ModeGraph, title: str):  # -> matplotlib.figure.Figure
+def _figure(graph: ModeGraph, title: str, path: Sequence[int] = ()):  # -> Figure
     # Object-oriented matplotlib API: a Figure with an Agg canvas, no pyplot, so no
     # display and no change of the process-wide backend.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -267,6 +285,10 @@ def _figure(graph: ModeGraph, title: str):  # -> matplotlib.figure.Figure
     if regrasp:
         handles.append(Line2D([], [], color=_REGRASP_EDGE, linewidth=1.4, linestyle="--",
                               label="regrasp (handover step)"))
+    taken = path_edges(path)
+    if path:
+        handles.append(Line2D([], [], color=_PATH, linewidth=3.5,
+                              label="path taken (step numbers)"))
     handles.append(Line2D([], [], color=_HELD_TEXT, marker="s", linestyle="none",
                           label="held object (bold)"))
     legend_fs = fs
@@ -323,10 +345,24 @@ def _figure(graph: ModeGraph, title: str):  # -> matplotlib.figure.Figure
         ax.add_line(Line2D([xa, xb], [ya, yb], color=_REGRASP_EDGE if rg else _EDGE,
                            linewidth=1.2, linestyle="--" if rg else "-", zorder=1,
                            gid=f"edge-{a}-{b}"))
+        steps = taken.get((min(a, b), max(a, b)))
+        if steps:
+            ax.add_line(Line2D([xa, xb], [ya, yb], color=_PATH, linewidth=3.5, alpha=0.85,
+                               zorder=1.5, gid=f"path-{a}-{b}"))
+            ax.text((xa + xb) / 2, (ya + yb) / 2, ",".join(map(str, steps)), ha="center",
+                    va="center", fontsize=fs, color="white", fontweight="bold", zorder=5,
+                    bbox={"boxstyle": "round,pad=0.2", "facecolor": _PATH, "edgecolor": "none"})
 
+    visited = set(path)
     for mode in graph.modes:
         i = mode.index
         x, y = centre[i]
+        if i in visited:  # a halo behind the modes the episode was in
+            d = 0.1
+            ax.add_patch(FancyBboxPatch((x - bw / 2 - d, y - bh / 2 - d), bw + 2 * d,
+                                        bh + 2 * d, boxstyle="round,pad=0,rounding_size=0.12",
+                                        facecolor=_PATH, edgecolor="none", alpha=0.45,
+                                        zorder=1.8, gid=f"visited-{i}"))
         goal, start = i in graph.goal, i == graph.start
         face = _GOAL_FILL if goal else _START_FILL if start else _NODE_FILL
         edge = _START_EDGE if start else _GOAL_EDGE if goal else _NODE_EDGE
@@ -354,7 +390,7 @@ def _figure(graph: ModeGraph, title: str):  # -> matplotlib.figure.Figure
     return fig
 
 
-def render(graph: ModeGraph, path: Path, title: str) -> None:
+def render(graph: ModeGraph, path: Path, title: str, mode_path: Sequence[int] = ()) -> None:
     """Write the mode graph to ``path``; its suffix picks the format: ``.dot`` (the text of
     :func:`to_dot`), ``.svg`` or ``.png`` (drawn with matplotlib). The file is written
     atomically (a temporary file in the same folder, then renamed); missing parent folders
@@ -366,7 +402,7 @@ def render(graph: ModeGraph, path: Path, title: str) -> None:
                          f"supported: {', '.join(SUPPORTED)}")
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".dot":
-        text = to_dot(graph, title)
+        text = to_dot(graph, title, mode_path)
         atomic_write(path, lambda f: f.write(text))
         return
     import matplotlib
@@ -375,7 +411,7 @@ def render(graph: ModeGraph, path: Path, title: str) -> None:
           "svg.hashsalt": "reactdsl-modegraph",  # stable clip-path ids
           "font.family": "DejaVu Sans", "path.simplify": False}
     with matplotlib.rc_context(rc):
-        fig = _figure(graph, title)
+        fig = _figure(graph, title, mode_path)
         fmt = suffix[1:]
         meta = {"Date": None} if fmt == "svg" else {"Software": None}
         atomic_write(path, lambda f: fig.savefig(f, format=fmt, dpi=120, metadata=meta,

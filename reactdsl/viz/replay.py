@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from meshcat import Visualizer
 
 from ..files import atomic_write_text
 from . import replay_meshcat as rm
@@ -96,7 +95,7 @@ def replay_html(compiled: CompiledTask, record: RunRecord, *, fps: float = 25.0,
     frames += poser.moving_frames()
 
     rec = rm.Recorder()
-    vis = Visualizer(window=rec)
+    vis = rm.Visualizer(window=rec)
     missing = rm.add_bodies(vis, body_list, added=[False] * len(base) + [True] * len(extra))
     rm.add_triads(vis, frames)
 

@@ -15,6 +15,7 @@ bodies that appear at run time are hidden until then by a ``visible`` track.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 
 import coal
@@ -22,8 +23,11 @@ import meshcat.geometry as mg
 import meshcat.transformations as mtf
 import numpy as np
 import umsgpack
-from meshcat import Visualizer
 from meshcat.animation import Animation
+
+with warnings.catch_warnings():  # its ZMQ server module, unused here, imports a deprecated API
+    warnings.simplefilter("ignore", DeprecationWarning)
+    from meshcat import Visualizer
 
 from .replay_scene import COLOURS, Body
 

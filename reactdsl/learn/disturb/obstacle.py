@@ -38,6 +38,7 @@ class AppearingObstacle:
     def start(self, env: TaskEnv) -> None:
         self.appeared_t: float | None = None
         self.centre: list[float] | None = None
+        self.gripper: dict[str, list[float]] | None = None
         self.events: list[dict[str, Any]] = []
         self.added: list[dict[str, Any]] = []
         self._next_try = self.at
@@ -93,6 +94,7 @@ class AppearingObstacle:
                         "geometry": [{"sphere": self.radius}]}
                 env.add_obstacle(desc)
                 self.appeared_t, self.centre = env.state.t, desc["xyz"]
+                self.gripper = {"xyz": p.tolist(), "velocity": v.tolist()}
                 self.events.append({"t": env.state.t, "kind": "obstacle",
                                     "text": f"sphere r = {self.radius} m appears "
                                             f"{self.radius + margin + lead * grow:.2f} m ahead"})
@@ -103,4 +105,5 @@ class AppearingObstacle:
     def report(self) -> dict[str, Any]:
         return {"planned_s": self.at, "appeared_s": self.appeared_t,
                 "applied": self.appeared_t is not None, "centre": self.centre,
+                "gripper": self.gripper,
                 "radius_m": self.radius, "events": self.events, "added_obstacles": self.added}

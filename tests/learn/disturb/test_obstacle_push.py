@@ -1,0 +1,74 @@
+"""The appearing obstacle and the pushes: where, when, and what they leave intact."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from reactdsl.learn.disturb import DisturbSpec, Measure, probes_for
+from reactdsl.learn.disturb.obstacle import NAME, AppearingObstacle
+from reactdsl.learn.disturb.push import Push
+from reactdsl.learn.episode import run_episode
+
+
+def test_sphere_appears_ahead_of_the_moving_gripper_and_is_avoided(lever, env, start, script,
+                                                                    grasp) -> None:
+    ob = AppearingObstacle(np.random.default_rng(1), reference_s=3.0, radius=0.05)
+    res = run_episode(env, script([grasp]), start=start, probes=[ob, Measure()])
+    rep = res.extra["obstacle"]
+    assert rep["applied"] and rep["appeared_s"] >= rep["planned_s"] - 1e-9
+    p, v = np.array(rep["gripper"]["xyz"]), np.array(rep["gripper"]["velocity"])
+    ahead = np.array(rep["centre"]) - p
+    assert np.linalg.norm(v) >= 0.02
+    cos = ahead @ v / (np.linalg.norm(ahead) * np.linalg.norm(v))
+    assert cos > 0.999  # on the gripper's line of motion, in front of it
+    assert np.linalg.norm(ahead) >= 0.05 + lever.task.collision.margin + 0.05 - 1e-9
+    # the controllers avoid it (its rows are in), and the true shapes never touch it
+    assert NAME in env.world.geometry_owner.values()
+    assert NAME in env.controller.collisions.world.geometry_owner.values()
+    m = res.extra["measure"]
+    assert m["penetration_steps"] == 0 and m["min_clearance_m"] > 0
+    assert res.extra["added_obstacles"][0]["obstacle"]["name"] == NAME
+
+
+def test_pushes_stay_within_velocity_limits_and_keep_the_grasp(lever, env, start, script,
+                                                              grasp) -> None:
+    push = Push(np.random.default_rng(3), reference_s=6.0, count=4)
+    vmax = np.array([c.velocity for c in lever.world.coordinates])
+    seen: list[np.ndarray] = []
+
+    class Watch:
+        name = "watch"
+
+        def start(self, e) -> None: ...
+
+        def after_step(self, e) -> None:
+            seen.append(np.abs(e.state.qd) / vmax)
+
+        def report(self) -> dict:
+            return {}
+
+    res = run_episode(env, script([grasp]), start=start, probes=[push, Watch()])
+    rep = res.extra["push"]
+    assert rep["applied"] == 4
+    assert [round(p["t"], 9) for p in rep["pushes"]] == \
+        sorted(round(p["t"], 9) for p in rep["pushes"])
+    assert max(r.max() for r in seen) <= 1.0 + 1e-9
+    # an impulse in the grasp mode moves nothing the grasp rows forbid: J Δq̇ = 0
+    env.reset(options={"state": start})
+    s = env.state
+    s.mode = grasp
+    push.start(env)
+    delta, joints = push._impulse(env)
+    out = env.controller.evaluate(grasp, s.q, s.qd, s.t)
+    jac = np.asarray(out[1])[env.controller.rows.position[grasp].equality]
+    assert joints and np.abs(jac @ delta).max() < 1e-9
+
+
+def test_probes_are_seeded_per_trial() -> None:
+    a = probes_for(DisturbSpec("push"), 0, 5, 10.0)[0].times
+    b = probes_for(DisturbSpec("push"), 0, 5, 10.0)[0].times
+    c = probes_for(DisturbSpec("push"), 0, 6, 10.0)[0].times
+    assert a == b and a != c
+    assert all(1.0 <= t <= 9.0 for t in a)
+    kinds = [type(p).__name__ for p in probes_for(DisturbSpec("obstacle"), 0, 0, 5.0)]
+    assert kinds == ["AppearingObstacle", "Measure"]
