@@ -19,15 +19,15 @@ import warnings
 from collections.abc import Sequence
 
 import coal
-import meshcat.geometry as mg
-import meshcat.transformations as mtf
 import numpy as np
 import umsgpack
-from meshcat.animation import Animation
 
 with warnings.catch_warnings():  # its ZMQ server module, unused here, imports a deprecated API
     warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat.geometry as mg
+    import meshcat.transformations as mtf
     from meshcat import Visualizer
+    from meshcat.animation import Animation
 
 from .replay_scene import COLOURS, Body
 
