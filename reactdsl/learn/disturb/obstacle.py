@@ -39,6 +39,8 @@ class AppearingObstacle:
         self.appeared_t: float | None = None
         self.centre: list[float] | None = None
         self.gripper: dict[str, list[float]] | None = None
+        self.mode: str | None = None
+        self.holding = False
         self.events: list[dict[str, Any]] = []
         self.added: list[dict[str, Any]] = []
         self._next_try = self.at
@@ -95,6 +97,8 @@ class AppearingObstacle:
                 env.add_obstacle(desc)
                 self.appeared_t, self.centre = env.state.t, desc["xyz"]
                 self.gripper = {"xyz": p.tolist(), "velocity": v.tolist()}
+                mode = env.compiled.graph.modes[env.state.mode]
+                self.mode, self.holding = mode.label, bool(mode.grasps())
                 self.events.append({"t": env.state.t, "kind": "obstacle",
                                     "text": f"sphere r = {self.radius} m appears "
                                             f"{self.radius + margin + lead * grow:.2f} m ahead"})
@@ -105,5 +109,5 @@ class AppearingObstacle:
     def report(self) -> dict[str, Any]:
         return {"planned_s": self.at, "appeared_s": self.appeared_t,
                 "applied": self.appeared_t is not None, "centre": self.centre,
-                "gripper": self.gripper,
+                "gripper": self.gripper, "mode": self.mode, "while_holding": self.holding,
                 "radius_m": self.radius, "events": self.events, "added_obstacles": self.added}

@@ -53,6 +53,15 @@ def summarise(ev: Evaluation, kind: str) -> dict[str, Any]:
         gaps = [x["drop_to_regrasp_s"] for x in d if x["drop_to_regrasp_s"] is not None]
         out["regrasped"] = len(gaps)
         out["drop_to_regrasp_s"] = _stat(gaps)
+    elif kind == "obstacle":
+        # on a held part's path the sphere can block the only way to the goal (a lever's arc)
+        held = [i for i in applied if d[i]["while_holding"]]
+        out["applied_while_holding"] = len(held)
+        out["success_when_applied_while_holding"] = (
+            float(np.mean([trials[i].success for i in held])) if held else None)
+        free = [i for i in applied if not d[i]["while_holding"]]
+        out["success_when_applied_free"] = (
+            float(np.mean([trials[i].success for i in free])) if free else None)
     elif kind == "push":
         out["pushes"] = int(sum(x["applied"] for x in d))
         out["applied"] = int(sum(x["applied"] > 0 for x in d))
