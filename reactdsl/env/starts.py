@@ -28,7 +28,7 @@ class StartSampler:
             d = checker.rows(q, np.zeros_like(q), t, mode)[0]
             return float(d.min()) if len(d) else np.inf
 
-        self.sampler = StateSampler(compiled, min_distance=min_distance)
+        self.sampler = StateSampler(compiled, min_distance=min_distance, collisions=checker)
         self.n_modes = len(compiled.graph.modes)
 
     def sample(self, rng: np.random.Generator, mode: int | None = None) -> State:
