@@ -189,7 +189,7 @@ def schema(
     out.print(f"wrote {output}", markup=False)
 
 
-from . import cli_learning  # noqa: E402,F401  (registers train, run, evaluate)
+from . import cli_learning, cli_plan  # noqa: E402,F401  (register train, run, evaluate, plan)
 
 
 def main() -> None:

@@ -159,7 +159,13 @@ def run(
 @app.command()
 def evaluate(
     file: Task,
-    policy: PolicyOpt,
+    policy: Annotated[Path | None, typer.Option(
+        "--policy", "-p", help="Policy file written by 'reactdsl train' (policy.zip).")] = None,
+    planner: Annotated[bool, typer.Option("--planner", help="Evaluate the constraint planner "
+                                          "instead of a policy (plan from one random start, "
+                                          "execute from another in the same mode).")] = False,
+    budget_s: Annotated[float, typer.Option("--budget-s", min=0.1, help="With --planner: "
+                                            "planning budget per trial (s).")] = 60.0,
     trials: Annotated[int, typer.Option(min=1, help="Random starts in the start mode.")] = 100,
     seed: Annotated[int, typer.Option(help="Seed of the starts (trial i: rng([seed, i])).")
                     ] = 0,
@@ -170,6 +176,15 @@ def evaluate(
                       "[default: <policy folder>/evaluation-seed<N>.json].")] = None,
 ) -> None:
     """Success rate and execution time from random valid starts (60 s limit by default)."""
+    if planner:
+        from .cli_plan import evaluate_planner_command
+
+        evaluate_planner_command(file, trials=trials, seed=seed, budget_s=budget_s,
+                                 workers=workers, output=output)
+        return
+    if policy is None:
+        err.print("error: give --policy FILE (or --planner)", markup=False)
+        raise typer.Exit(EXIT_INVALID)
     from .compiler import compile_task
     from .learn.evaluate import evaluate as run_evaluate
     from .learn.policy import RolloutConfig
