@@ -57,10 +57,14 @@ RolloutOpt = Annotated[bool, typer.Option(
 @app.command()
 def train(
     file: Task,
-    quick: Annotated[bool, typer.Option("--quick", help="Small preset that finishes in minutes "
-                                        "(800 data episodes of <= 15 decisions, 8 random "
-                                        "targets, 300 epochs of batch 64 at lr 1e-3).")
+    quick: Annotated[bool, typer.Option("--quick", help="Alias of --preset quick: finishes in "
+                                        "minutes (800 data episodes of <= 15 decisions, 8 "
+                                        "random targets, 300 epochs of batch 64 at lr 1e-3).")
                      ] = False,
+    preset: Annotated[str | None, typer.Option(
+        help="Named settings: 'paper' (§V-A as written: 10^4 episodes of <= 1000 decisions, "
+        "repeats 0-10, N_r 20, gamma 0.95, Adam 1e-4, batch 320, 100 epochs) or 'quick'. "
+        "Values the task file's learning: block sets explicitly win.")] = None,
     seed: Annotated[int | None, typer.Option(help="Seed of targets, data and network "
                                              "[default: learning.seed].")] = None,
     workers: Annotated[int | None, typer.Option(help="Data-generation workers [default: "
@@ -82,20 +86,25 @@ def train(
     """Generate offline data and train the switching policy (dueling double DQN).
 
     Running it again resumes: finished data shards and epochs are kept."""
-    from dataclasses import replace
-
-    from .learn.train import QUICK, Preset
+    from .learn.train import PRESETS, Preset
     from .learn.train import train as run_train
 
-    preset = QUICK if quick else Preset()
-    if episodes is not None:
-        preset = replace(preset, episodes=episodes)
-    if epochs is not None:
-        preset = replace(preset, epochs=epochs)
+    if quick and preset not in (None, "quick"):
+        err.print(f"error: --quick is --preset quick; it contradicts --preset {preset}",
+                  markup=False)
+        raise typer.Exit(EXIT_INVALID)
+    name = "quick" if quick else preset
+    if name is not None and name not in PRESETS:
+        err.print(f"error: --preset: unknown preset {name!r}; expected one of "
+                  f"{', '.join(sorted(PRESETS))}", markup=False)
+        raise typer.Exit(EXIT_INVALID)
+    chosen = PRESETS[name] if name else Preset()
+    overrides = {k: v for k, v in (("episodes", episodes), ("epochs", epochs)) if v is not None}
     with _user_errors(file):
-        res = run_train(file, out_dir=output, quick=quick, seed=seed, workers=workers,
-                        executor=executor.value, address=address, preset=preset,
-                        tensorboard=tensorboard, say=lambda m: err.print(m, markup=False))
+        res = run_train(file, out_dir=output, seed=seed, workers=workers,
+                        executor=executor.value, address=address, preset=chosen,
+                        overrides=overrides, tensorboard=tensorboard,
+                        say=lambda m: err.print(m, markup=False))
     out.print(f"policy: {res.policy}  ({res.transitions} transitions from {res.episodes} "
               f"episodes in {res.data_s:.0f} s, {res.epochs} epochs in {res.train_s:.0f} s, "
               f"final loss {res.final_loss:.4f})", markup=False, soft_wrap=True)

@@ -12,8 +12,10 @@ Pipeline (paper §V-A), all in ``out_dir``:
 
 Running the same command again resumes wherever it stopped (finished shards and epochs are kept).
 
-``--quick`` (``QUICK``) is a small preset for the default lever task that finishes within
-minutes on two cores; the full settings are the task's ``learning:`` section (the paper's).
+Presets (``presets.py``): ``--preset paper`` is §V-A as written, ``--preset quick`` (alias
+``--quick``, ``QUICK``) a small one for the default lever task that finishes within minutes on
+two cores; without a preset the task's ``learning:`` section applies (its defaults are the
+paper's). Values the task file sets explicitly override a preset's (``Preset.for_task``).
 What makes it work on ~10^4 transitions instead of the paper's millions, measured on the lever:
 
 - fewer random targets (8, not 20): with 23 actions the chains "target, grasp, open" are too
@@ -43,33 +45,9 @@ from .common.task_hash import task_hash
 from .data import GenerationConfig, generate, load_dataset
 from .dqn.offline import OfflineConfig, train_offline
 from .policy.bundle import Policy
+from .presets import PAPER, PRESETS, QUICK, Preset, get_preset
 
-
-@dataclass(frozen=True)
-class Preset:
-    """Overrides of the task's ``learning:`` values (None: keep the task's)."""
-
-    episodes: int | None = None
-    max_steps: int | None = None
-    repeat: tuple[int, int] | None = None
-    epochs: int | None = None
-    random_targets: int | None = None
-    batch_size: int | None = None
-    learning_rate: float | None = None
-
-    def training_overrides(self) -> dict[str, Any]:
-        pairs = (("epochs", self.epochs), ("batch_size", self.batch_size),
-                 ("learning_rate", self.learning_rate))
-        return {k: v for k, v in pairs if v is not None}
-
-    def data_overrides(self) -> dict[str, Any]:
-        pairs = (("episodes", self.episodes), ("max_steps", self.max_steps),
-                 ("repeat", self.repeat))
-        return {k: v for k, v in pairs if v is not None}
-
-
-QUICK = Preset(episodes=800, max_steps=15, repeat=(0, 3), epochs=300, random_targets=8,
-               batch_size=64, learning_rate=1e-3)
+__all__ = ["PAPER", "PRESETS", "QUICK", "Preset", "TrainResult", "get_preset", "train"]
 
 
 @dataclass
@@ -82,6 +60,8 @@ class TrainResult:
     train_s: float
     epochs: int
     final_loss: float
+    preset: dict[str, Any] | None = None
+    """The preset's values as applied (after the task's and the command line's)."""
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
@@ -89,8 +69,11 @@ class TrainResult:
         return d
 
 
-def default_out_dir(compiled: CompiledTask, seed: int, quick: bool) -> Path:
-    return compiled.folder / f"policy-seed{seed}{'-quick' if quick else ''}"
+def default_out_dir(compiled: CompiledTask, seed: int, quick: bool | str) -> Path:
+    """``build/<task>/policy-seed<N>[-<preset>]`` (``quick``: True for the quick preset, or
+    a preset name)."""
+    name = "quick" if quick is True else (quick or "")
+    return compiled.folder / f"policy-seed{seed}{'-' + name if name else ''}"
 
 
 def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = False,
@@ -98,12 +81,16 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
           executor: Literal["local", "ray"] = "local", address: str | None = None,
           preset: Preset | None = None, build_dir: str | Path | None = None,
           progress: bool = True, tensorboard: bool | None = None,
-          say=print) -> TrainResult:
+          overrides: dict[str, Any] | None = None, say=print) -> TrainResult:
+    """``preset`` (or ``QUICK`` with ``quick``) yields to what the task file sets
+    explicitly; ``overrides`` (Preset fields, e.g. ``{"episodes": 4}``) win over both."""
     compiled = compile_task(task, build_dir)
     learning = compiled.task.learning
     seed = learning.seed if seed is None else seed
-    chosen = preset or (QUICK if quick else Preset())
-    out = Path(out_dir) if out_dir is not None else default_out_dir(compiled, seed, quick)
+    chosen = (preset or (QUICK if quick else Preset())).for_task(compiled.task)
+    chosen = replace(chosen, **(overrides or {}))
+    out = Path(out_dir) if out_dir is not None else default_out_dir(compiled, seed,
+                                                                     chosen.name)
     gen = GenerationConfig.from_spec(learning, seed=seed, **chosen.data_overrides())
     actions = ActionSet.from_task(compiled, seed, chosen.random_targets)
     say(f"data: {gen.episodes} episodes of at most {gen.max_steps} decisions, "
@@ -133,7 +120,7 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
                      "final_loss": final_loss, "config": asdict(replace(cfg))})
     path = policy.save(out / "policy.zip")
     res = TrainResult(path, out, len(data), gen.episodes, data_s, train_s, cfg.epochs,
-                      final_loss)
+                      final_loss, chosen.to_json())
     atomic_write_text(out / "train.json", json.dumps(res.to_json(), indent=1) + "\n")
     return res
 

@@ -1,0 +1,58 @@
+"""Training presets: the paper's settings as written, the task file's values win, and
+``reactdsl train --preset`` on a tiny budget."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from reactdsl.cli import app
+from reactdsl.learn.presets import PAPER, PRESETS, QUICK
+from reactdsl.spec import load_task
+from reactdsl.spec.learning import LearningSpec
+
+ROOT = Path(__file__).resolve().parents[2]
+LEVER = str(ROOT / "tasks" / "lever.yaml")
+runner = CliRunner()
+
+
+def test_paper_preset_is_section_v_a() -> None:
+    assert (PAPER.random_targets, PAPER.episodes, PAPER.max_steps, PAPER.repeat) == \
+        (20, 10_000, 1000, (0, 10))
+    assert (PAPER.gamma, PAPER.learning_rate, PAPER.batch_size, PAPER.epochs) == \
+        (0.95, 1e-4, 320, 100)
+    d = LearningSpec()   # the spec's defaults are the paper's too
+    assert (d.episodes, d.max_steps, list(d.repeat), d.gamma, d.learning_rate, d.batch_size,
+            d.epochs, d.decision_hz) == (10_000, 1000, [0, 10], 0.95, 1e-4, 320, 100, 1.0)
+    assert PRESETS["quick"] is QUICK and QUICK.name == "quick"
+
+
+def test_values_the_task_file_sets_win_over_the_preset() -> None:
+    task = load_task(ROOT / "tests" / "fixtures" / "good" / "mobile.yaml")
+    mine = PAPER.for_task(task)
+    assert mine.episodes is None and mine.max_steps is None and mine.gamma is None
+    assert mine.epochs is None and mine.learning_rate is None
+    lever = load_task(LEVER)               # sets no learning: the preset applies whole
+    assert PAPER.for_task(lever) == PAPER
+
+
+def test_train_paper_preset_tiny(tmp_path: Path) -> None:
+    from reactdsl.learn.train import train
+
+    res = train(LEVER, out_dir=tmp_path / "run", preset=PAPER, workers=1, progress=False,
+                tensorboard=False, overrides={"episodes": 1, "max_steps": 2, "epochs": 1},
+                say=lambda m: None)
+    info = json.loads((tmp_path / "run" / "train.json").read_text())
+    p = info["preset"]
+    assert p["name"] == "paper" and p["batch_size"] == 320 and p["learning_rate"] == 1e-4
+    assert p["random_targets"] == 20 and p["max_steps"] == 2 and p["episodes"] == 1
+    assert res.epochs == 1 and 0 < res.transitions <= 2      # one episode of ≤ 2 decisions
+
+
+def test_preset_errors_exit_2() -> None:
+    res = runner.invoke(app, ["train", LEVER, "--preset", "slow"])
+    assert res.exit_code == 2 and "unknown preset 'slow'" in res.output
+    res = runner.invoke(app, ["train", LEVER, "--quick", "--preset", "paper"])
+    assert res.exit_code == 2 and "contradicts" in res.output
