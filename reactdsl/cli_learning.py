@@ -174,7 +174,7 @@ def evaluate(
                                           "instead of a policy (plan from one random start, "
                                           "execute from another in the same mode).")] = False,
     budget_s: Annotated[float, typer.Option("--budget-s", min=0.1, help="With --planner: "
-                                            "planning budget per trial (s).")] = 60.0,
+                                            "planning budget per trial (CPU s).")] = 60.0,
     trials: Annotated[int, typer.Option(min=1, help="Random starts in the start mode.")] = 100,
     seed: Annotated[int, typer.Option(help="Seed of the starts (trial i: rng([seed, i])).")
                     ] = 0,

@@ -14,8 +14,8 @@ from .cli import app, err, out
 from .cli_learning import Task, _user_errors
 from .files import atomic_write_text
 
-BudgetOpt = Annotated[float, typer.Option("--budget-s", min=0.1, help="Wall-clock planning "
-                                          "budget per plan (s).")]
+BudgetOpt = Annotated[float, typer.Option("--budget-s", min=0.1, help="Planning budget per "
+                                          "plan, CPU seconds.")]
 
 
 @app.command()

@@ -2,7 +2,7 @@
 search over runs of the same low-level controllers the learned policy switches between.
 
 From the start state the planner grows a tree (``tree.Tree``) until a node is in the goal set
-or the budget (wall-clock seconds, or nodes) runs out. One expansion:
+or the budget (CPU seconds, or nodes) runs out. One expansion:
 
 1. picks a node (``Tree.select``: goal-biased, see there);
 2. samples a controller for it: if the node was reached by a mode switch k_σ' that has not
@@ -49,7 +49,8 @@ from .tree import Node, Tree
 @dataclass(frozen=True)
 class PlannerConfig:
     budget_s: float = 60.0
-    """Wall-clock planning budget (s)."""
+    """Planning budget in CPU seconds of the planning process (s): on a machine shared by
+    other work, wall time would make the budget, and so the results, depend on the load."""
     max_nodes: int = 5000
     p_continue: float = 0.7
     p_switch: float = 0.5
@@ -123,7 +124,7 @@ class ConstraintPlanner:
         expansions = 0
         found = 0 if self.goal.reached(start) else None
         while (found is None and len(tree.nodes) < cfg.max_nodes
-               and time.perf_counter() - t0 < cfg.budget_s):
+               and time.process_time() - c0 < cfg.budget_s):
             i = tree.select(rng)
             if i is None:
                 break

@@ -102,19 +102,22 @@ def _trial(args: tuple[int, int]) -> PlannerTrial:
 def evaluate_planner(task: str | Path, *, trials: int = 100, seed: int = 0,
                      config: PlannerConfig | None = None, workers: int | None = None,
                      build_dir: str | Path | None = None, progress: bool = True,
-                     on_trial=None) -> PlannerEvaluation:
-    """Run ``trials`` plan-then-execute trials; ``on_trial(i, trial)`` after each."""
+                     on_trial=None, done: list[PlannerTrial] | None = None
+                     ) -> PlannerEvaluation:
+    """Run ``trials`` plan-then-execute trials; ``on_trial(i, trial)`` after each.
+    ``done``: trials 0..len(done)−1 already run (resuming), kept and not rerun."""
     from ..compiler import compile_task
     from ..learn.common.progress import progress_bar
 
     compile_task(task, build_dir)  # fail here, clearly, before any worker starts
     config = config or PlannerConfig()
-    n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
+    n_workers = max(1, min(workers or os.cpu_count() or 1, trials - len(done or [])))
     args = (str(task), None if build_dir is None else str(build_dir), config)
-    jobs = [(seed, i) for i in range(trials)]
-    results: list[PlannerTrial] = []
+    results: list[PlannerTrial] = list(done or [])[:trials]
+    jobs = [(seed, i) for i in range(len(results), trials)]
     t0 = time.perf_counter()
-    bar, tid = progress_bar("planner trials", trials, unit="trials", enabled=progress)
+    bar, tid = progress_bar("planner trials", trials, completed=len(results), unit="trials",
+                            enabled=progress)
 
     def advance(r: PlannerTrial) -> None:
         results.append(r)
@@ -124,7 +127,9 @@ def evaluate_planner(task: str | Path, *, trials: int = 100, seed: int = 0,
         bar.update(tid, advance=1, note=f"success {ok}/{len(results)}")
 
     with bar:
-        if n_workers == 1:
+        if not jobs:
+            pass
+        elif n_workers == 1:
             _init(*args)
             for j in jobs:
                 advance(_trial(j))

@@ -1,0 +1,201 @@
+"""The paper's protocol (§V-B) as one command: Tables I and II for the benchmarks.
+
+Per task: K policies trained with seeds 0..K−1 (random targets, data and initial weights all
+change with the seed; ``reactdsl train --preset P --seed s``), each evaluated from the same
+``--trials`` valid random starts of the start mode (trial i: ``rng([0, i])``) with roll-out on
+and the task's horizon (60 s); then the constraint planner (``reactdsl evaluate --planner``)
+over the same starts. Reported per task: max / median / mean / min success rate and mean
+execution time over the K policies, back-and-forth switches per episode, the planner's
+success, execution time, planning time and planning + execution.
+
+    .venv/bin/python benchmarks/tables.py [TASK ...] [--k 10] [--trials 100] [--preset quick]
+        [--planner-budget-s 60] [--out benchmarks/results] [--workers N]
+
+Resumable: every finished policy (``policy.zip``), policy evaluation
+(``OUT/<task>/policy-seed<s>.json``) and planner trial (``OUT/<task>/planner.json``, written
+after every trial) is kept and not redone when the command runs again. Progress goes to
+stderr; the tables (Markdown) to stdout and, with every figure, to ``OUT/tables.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_TASKS = ("dual", "delta", "pr2")
+
+
+def say(msg: str) -> None:
+    print(f"[tables {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+
+
+def _write(path: Path, data: dict) -> None:
+    from reactdsl.files import atomic_write_text
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, json.dumps(data, indent=1) + "\n")
+
+
+def policy_runs(task: Path, args, out: Path) -> list[dict]:
+    """Train (or keep) and evaluate (or keep) the K policies; their summaries."""
+    from reactdsl.compiler import compile_task
+    from reactdsl.learn.evaluate import evaluate
+    from reactdsl.learn.policy import RolloutConfig
+    from reactdsl.learn.train import PRESETS, default_out_dir, train
+
+    compiled = compile_task(task)
+    overrides = {k: v for k, v in (("episodes", args.episodes), ("epochs", args.epochs),
+                                   ("max_steps", args.max_steps)) if v is not None}
+    rollout = RolloutConfig.from_spec(compiled.task.learning, enabled=args.rollout)
+    summaries = []
+    for s in range(args.k):
+        report = out / f"policy-seed{s}.json"
+        if report.is_file():
+            say(f"{task.stem}: policy seed {s}: evaluation kept ({report})")
+            summaries.append(json.loads(report.read_text())["summary"])
+            continue
+        run = (args.runs / task.stem / f"policy-seed{s}-{args.preset}" if args.runs
+               else default_out_dir(compiled, s, args.preset))
+        train_json = run / "train.json"
+        if (run / "policy.zip").is_file() and train_json.is_file():
+            say(f"{task.stem}: policy seed {s}: trained policy kept ({run})")
+        else:
+            say(f"{task.stem}: policy seed {s}: training ({args.preset}) -> {run}")
+            train(task, out_dir=run, seed=s, preset=PRESETS[args.preset], overrides=overrides,
+                  workers=args.workers, progress=not args.quiet, say=say)
+        trained = json.loads(train_json.read_text())
+        say(f"{task.stem}: policy seed {s}: evaluating {args.trials} starts "
+            f"(rollout {'on' if args.rollout else 'off'})")
+        ev = evaluate(task, run / "policy.zip", trials=args.trials, seed=0, rollout=rollout,
+                      workers=args.workers, progress=not args.quiet)
+        data = ev.to_json()
+        data["summary"]["train"] = {k: trained[k] for k in
+                                    ("transitions", "episodes", "data_s", "train_s", "epochs")}
+        _write(report, data)
+        say(f"{task.stem}: policy seed {s}: success {100 * ev.success_rate:.0f} %")
+        summaries.append(data["summary"])
+    return summaries
+
+
+def planner_run(task: Path, args, out: Path) -> dict:
+    from reactdsl.plan import PlannerConfig
+    from reactdsl.plan.protocol import PlannerTrial, evaluate_planner
+
+    path = out / "planner.json"
+    done: list[PlannerTrial] = []
+    if path.is_file():
+        old = json.loads(path.read_text())
+        if old.get("budget_s") == args.planner_budget_s:
+            done = [PlannerTrial(**t) for t in old["trials"]][:args.trials]
+    if len(done) >= args.trials:
+        say(f"{task.stem}: planner: {len(done)} trials kept ({path})")
+    else:
+        say(f"{task.stem}: planner: trials {len(done)}..{args.trials - 1} "
+            f"(budget {args.planner_budget_s:g} s)")
+    trials = list(done)
+
+    def keep(i: int, trial: PlannerTrial) -> None:
+        if i >= len(trials):
+            trials.append(trial)
+        _write(path, {"budget_s": args.planner_budget_s, "trials": [t.__dict__ for t in trials]})
+
+    cfg = PlannerConfig(budget_s=args.planner_budget_s,
+                        **({"max_nodes": args.planner_nodes} if args.planner_nodes else {}))
+    ev = evaluate_planner(task, trials=args.trials, seed=0, config=cfg, workers=args.workers,
+                          progress=not args.quiet, on_trial=keep, done=done)
+    summary = ev.summary()
+    _write(path, {"budget_s": args.planner_budget_s, "summary": summary,
+                  "trials": [t.__dict__ for t in ev.trials]})
+    return summary
+
+
+def _stats(xs: list[float]) -> dict | None:
+    xs = [x for x in xs if x is not None]
+    if not xs:
+        return None
+    return {"max": max(xs), "median": statistics.median(xs), "mean": statistics.fmean(xs),
+            "min": min(xs)}
+
+
+def table(rows: dict[str, dict]) -> str:
+    """Tables I and II as Markdown, one column per task."""
+    names = list(rows)
+    f_pct = (lambda v: "-" if v is None else f"{100 * v:.1f} %")  # noqa: E731
+    f_s = (lambda v: "-" if v is None else f"{v:.2f}")  # noqa: E731
+    head = "| | " + " | ".join(names) + " |\n|---|" + "---|" * len(names) + "\n"
+    out = ["Table I: success rate (K policies, roll-out on; constraint planner)\n", head]
+    for k in ("max", "median", "mean", "min"):
+        out.append(f"| policies {k} | " + " | ".join(
+            f_pct((rows[n]["success"] or {}).get(k)) for n in names) + " |\n")
+    out.append("| constraint planner | " + " | ".join(
+        f_pct(rows[n]["planner"].get("success_rate")) for n in names) + " |\n")
+    out.append("\nTable II: mean execution time (s) of the successful episodes\n\n" + head)
+    for k in ("max", "median", "mean", "min"):
+        out.append(f"| policies {k} | " + " | ".join(
+            f_s((rows[n]["execution_time_s"] or {}).get(k)) for n in names) + " |\n")
+    for key, label in (("execution_time_s", "planner execution"),
+                       ("planning_time_s", "planner planning"),
+                       ("planning_plus_execution_s", "planner planning + execution")):
+        out.append(f"| {label} | " + " | ".join(
+            f_s(rows[n]["planner"].get(key)) for n in names) + " |\n")
+    out.append("| back-and-forth switches per episode (policies, mean) | " + " | ".join(
+        f_s(rows[n]["back_and_forth_per_episode"]) for n in names) + " |\n")
+    return "".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from reactdsl.learn.train import PRESETS
+
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("tasks", nargs="*", default=list(DEFAULT_TASKS),
+                   help="task names under tasks/ or YAML paths [default: dual delta pr2]")
+    p.add_argument("--k", type=int, default=10, help="policies per task (seeds 0..K-1)")
+    p.add_argument("--trials", type=int, default=100, help="random starts per evaluation")
+    p.add_argument("--preset", default="quick", choices=sorted(PRESETS))
+    p.add_argument("--episodes", type=int, help="override the preset's data episodes")
+    p.add_argument("--epochs", type=int, help="override the preset's epochs")
+    p.add_argument("--max-steps", type=int, help="override the preset's decisions per episode")
+    p.add_argument("--rollout", action=argparse.BooleanOptionalAction, default=True)
+    p.add_argument("--planner", action=argparse.BooleanOptionalAction, default=True)
+    p.add_argument("--planner-budget-s", type=float, default=60.0)
+    p.add_argument("--planner-nodes", type=int, help="node budget of each plan")
+    p.add_argument("--workers", type=int, help="worker processes [default: all cores]")
+    p.add_argument("--runs", type=Path, help="where policies are trained "
+                   "[default: build/<task>/policy-seed<s>-<preset>]")
+    p.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    args = p.parse_args(argv)
+    if args.k < 1 or args.trials < 1:
+        p.error("--k and --trials must be at least 1")
+    rows: dict[str, dict] = {}
+    for name in args.tasks:
+        task = Path(name) if name.endswith((".yaml", ".yml")) else ROOT / "tasks" / f"{name}.yaml"
+        if not task.is_file():
+            p.error(f"no task file {task}")
+        out = args.out / task.stem
+        pols = policy_runs(task, args, out)
+        planner = planner_run(task, args, out) if args.planner else {}
+        rows[task.stem] = {
+            "k": args.k, "trials": args.trials, "preset": args.preset,
+            "success": _stats([s["success_rate"] for s in pols]),
+            "execution_time_s": _stats([s["time_s"]["mean"] for s in pols]),
+            "back_and_forth_per_episode": statistics.fmean(
+                s["back_and_forth_per_episode"] for s in pols),
+            "train_s": _stats([s["train"]["data_s"] + s["train"]["train_s"] for s in pols]),
+            "policies": pols, "planner": planner,
+        }
+    merged_path = args.out / "tables.json"   # earlier runs' tasks stay in it
+    merged = json.loads(merged_path.read_text()) if merged_path.is_file() else {}
+    merged.update(rows)
+    _write(merged_path, merged)
+    print(table(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

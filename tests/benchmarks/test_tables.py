@@ -1,0 +1,42 @@
+"""A reduced run of the protocol command (benchmarks/tables.py): lever, K = 1, one trial, a
+tiny training budget; a second run redoes nothing."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _tables():
+    spec = importlib.util.spec_from_file_location("tables", ROOT / "benchmarks" / "tables.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
+    tables = _tables()
+    argv = ["lever", "--k", "1", "--trials", "1", "--episodes", "2", "--epochs", "1",
+            "--max-steps", "3", "--no-rollout", "--planner-nodes", "60",
+            "--planner-budget-s", "300", "--workers", "1", "--quiet",
+            "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
+    assert tables.main(argv) == 0
+    first = capsys.readouterr()
+    assert "Table I" in first.out and "Table II" in first.out and "| lever |" in first.out
+    res = json.loads((tmp_path / "out" / "tables.json").read_text())["lever"]
+    assert res["k"] == 1 and len(res["policies"]) == 1
+    pol = json.loads((tmp_path / "out" / "lever" / "policy-seed0.json").read_text())
+    assert pol["summary"]["trials"] == 1 and pol["summary"]["train"]["episodes"] == 2
+    plan = json.loads((tmp_path / "out" / "lever" / "planner.json").read_text())
+    assert plan["summary"]["trials"] == 1 and len(plan["trials"]) == 1
+    assert plan["summary"]["planning_success_rate"] == 1.0    # the planner solves the lever
+    t0 = time.perf_counter()
+    assert tables.main(argv) == 0                              # resumes: nothing redone
+    second = capsys.readouterr()
+    assert time.perf_counter() - t0 < 20
+    assert "evaluation kept" in second.err and "1 trials kept" in second.err
+    assert json.loads((tmp_path / "out" / "lever" / "policy-seed0.json").read_text()) == pol
