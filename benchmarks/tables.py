@@ -2,11 +2,11 @@
 
 Per task: K policies trained with seeds 0..K−1 (random targets, data and initial weights all
 change with the seed; ``reactdsl train --preset P --seed s``), each evaluated from the same
-``--trials`` valid random starts of the start mode (trial i: ``rng([0, i])``) with roll-out on
-and the task's horizon (60 s); then the constraint planner (``reactdsl evaluate --planner``)
-over the same starts. Reported per task: max / median / mean / min success rate and mean
-execution time over the K policies, back-and-forth switches per episode, the planner's
-success, execution time, planning time and planning + execution.
+``--trials`` valid random starts of the start mode (trial i: ``rng([seed, i])``, ``--seed``)
+with roll-out on and the task's horizon (60 s); then the constraint planner (``reactdsl
+evaluate --planner``) over the same starts. Reported per task: max / median / mean / min
+success rate and mean execution time over the K policies, back-and-forth switches per
+episode, the planner's success, execution time, planning time and planning + execution.
 
     .venv/bin/python benchmarks/tables.py [TASK ...] [--k 10] [--trials 100] [--preset quick]
         [--planner-budget-s 60] [--out benchmarks/results] [--workers N]
@@ -55,9 +55,10 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     summaries = []
     for s in range(args.k):
         report = out / f"policy-seed{s}.json"
-        if report.is_file():
+        kept = json.loads(report.read_text())["summary"] if report.is_file() else None
+        if kept is not None and (kept["seed"], kept["trials"]) == (args.seed, args.trials):
             say(f"{task.stem}: policy seed {s}: evaluation kept ({report})")
-            summaries.append(json.loads(report.read_text())["summary"])
+            summaries.append(kept)
             continue
         run = (args.runs / task.stem / f"policy-seed{s}-{args.preset}" if args.runs
                else default_out_dir(compiled, s, args.preset))
@@ -71,7 +72,8 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
         trained = json.loads(train_json.read_text())
         say(f"{task.stem}: policy seed {s}: evaluating {args.trials} starts "
             f"(rollout {'on' if args.rollout else 'off'})")
-        ev = evaluate(task, run / "policy.zip", trials=args.trials, seed=0, rollout=rollout,
+        ev = evaluate(task, run / "policy.zip", trials=args.trials, seed=args.seed,
+                      rollout=rollout,
                       workers=args.workers, progress=not args.quiet)
         data = ev.to_json()
         data["summary"]["train"] = {k: trained[k] for k in
@@ -90,7 +92,7 @@ def planner_run(task: Path, args, out: Path) -> dict:
     done: list[PlannerTrial] = []
     if path.is_file():
         old = json.loads(path.read_text())
-        if old.get("budget_s") == args.planner_budget_s:
+        if (old.get("budget_s"), old.get("seed", 0)) == (args.planner_budget_s, args.seed):
             done = [PlannerTrial(**t) for t in old["trials"]][:args.trials]
     if len(done) >= args.trials:
         say(f"{task.stem}: planner: {len(done)} trials kept ({path})")
@@ -102,14 +104,16 @@ def planner_run(task: Path, args, out: Path) -> dict:
     def keep(i: int, trial: PlannerTrial) -> None:
         if i >= len(trials):
             trials.append(trial)
-        _write(path, {"budget_s": args.planner_budget_s, "trials": [t.__dict__ for t in trials]})
+        _write(path, {"budget_s": args.planner_budget_s, "seed": args.seed,
+                      "trials": [t.__dict__ for t in trials]})
 
     cfg = PlannerConfig(budget_s=args.planner_budget_s,
                         **({"max_nodes": args.planner_nodes} if args.planner_nodes else {}))
-    ev = evaluate_planner(task, trials=args.trials, seed=0, config=cfg, workers=args.workers,
+    ev = evaluate_planner(task, trials=args.trials, seed=args.seed, config=cfg,
+                          workers=args.workers,
                           progress=not args.quiet, on_trial=keep, done=done)
     summary = ev.summary()
-    _write(path, {"budget_s": args.planner_budget_s, "summary": summary,
+    _write(path, {"budget_s": args.planner_budget_s, "seed": args.seed, "summary": summary,
                   "trials": [t.__dict__ for t in ev.trials]})
     return summary
 
@@ -156,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="task names under tasks/ or YAML paths [default: dual delta pr2]")
     p.add_argument("--k", type=int, default=10, help="policies per task (seeds 0..K-1)")
     p.add_argument("--trials", type=int, default=100, help="random starts per evaluation")
+    p.add_argument("--seed", type=int, default=0, help="seed of the starts (trial i: "
+                   "rng([seed, i]), the same for every policy and the planner)")
     p.add_argument("--preset", default="quick", choices=sorted(PRESETS))
     p.add_argument("--episodes", type=int, help="override the preset's data episodes")
     p.add_argument("--epochs", type=int, help="override the preset's epochs")
