@@ -13,6 +13,8 @@ from ..sim.safety import all_pairs
 from ..sim.state import State
 
 MAX_TRIES = 2000
+PROBE_TRIES = 200
+"""Tries after which ``sample_any`` takes a mode for one without valid states."""
 
 
 class NoValidState(RuntimeError):
@@ -30,6 +32,7 @@ class StartSampler:
 
         self.sampler = StateSampler(compiled, min_distance=min_distance, collisions=checker)
         self.n_modes = len(compiled.graph.modes)
+        self._probed: dict[int, bool] = {}
 
     def sample(self, rng: np.random.Generator, mode: int | None = None) -> State:
         """One valid state with zero velocity at t = 0; ``mode`` None: the start mode."""
@@ -41,4 +44,20 @@ class StartSampler:
         return got.states[0]
 
     def sample_any(self, rng: np.random.Generator) -> State:
-        return self.sample(rng, int(rng.integers(self.n_modes)))
+        """A valid state of a uniformly random mode among those with valid states.
+
+        Some modes of the graph have none (pr2: a grasp on the lever or the valve behind the
+        closed door): a mode is skipped when a probe, ``PROBE_TRIES`` tries at seed 0, finds
+        no state. The probe's outcome depends on the mode alone, so the draws do not depend on
+        what this sampler drew before (data shards stay reproducible in any worker)."""
+        for _ in range(100 * self.n_modes):
+            m = int(rng.integers(self.n_modes))
+            if self.has_states(m):
+                return self.sample(rng, m)
+        raise NoValidState("no mode has a valid state")
+
+    def has_states(self, mode: int) -> bool:
+        if mode not in self._probed:
+            got = self.sampler.sample(mode, 1, seed=0, max_tries=PROBE_TRIES)
+            self._probed[mode] = bool(got.states)
+        return self._probed[mode]

@@ -15,7 +15,10 @@ or the budget (CPU seconds, or nodes) runs out. One expansion:
    joints in [−π, π]), new for every expansion (the learned policy has N_r fixed ones);
 3. runs it from the node's state with a fresh controller state for one decision period
    (1 / ``learning.decision_hz``), stopping early when the tracked mode switches or the goal
-   set is reached; the end state becomes a child.
+   set is reached; the end state becomes a child;
+4. if that run was a mode switch that has not happened yet but got closer (residual r of
+   ``tree``), runs it on, one period and one node at a time, while it keeps getting closer
+   (``_connect``, at most ``connect_periods``): a switch takes 2–5 s to converge on the lever.
 
 What ends a branch (the child is rejected, ``Reject``): a non-finite state; no progress
 (the mode did not change and no robot coordinate moved more than ``min_motion``); the
@@ -64,6 +67,8 @@ class PlannerConfig:
     4–13 % of its steps (measured, 4 starts)."""
     max_failures: int = 6
     max_children: int = 12
+    connect_periods: int = 8
+    """At most this many extra periods of a converging mode switch per expansion."""
 
 
 class Reject(Exception):
@@ -140,9 +145,37 @@ class ConstraintPlanner:
             j = tree.add(child)
             if self.goal.reached(child.state):
                 found = j
+            else:
+                found, n_ext = self._connect(tree, j, rejected)
+                expansions += n_ext
         plan = None if found is None else self._extract(tree, found)
         return PlanResult(plan, time.perf_counter() - t0, time.process_time() - c0,
                           len(tree.nodes), expansions, rejected)
+
+    def _connect(self, tree: Tree, j: int, rejected: dict[str, int]) -> tuple[int | None, int]:
+        """Extend a mode switch that is converging (the CONNECT step of RRT-Connect): while
+        the last child was reached by k_σ' without switching yet and its residual r fell by
+        more than ``min_motion`` over the period, run the same k_σ' one more period from it,
+        at most ``connect_periods`` times; every period is a node. (goal node, expansions)."""
+        n = 0
+        while n < self.config.connect_periods:
+            node, parent = tree.nodes[j], tree.nodes[tree.nodes[j].parent]
+            if not isinstance(node.target, ModeTarget) or node.switched or \
+                    node.target.mode in node.tried or \
+                    not node.residual < parent.residual - self.config.min_motion:
+                break
+            node.tried.add(node.target.mode)
+            n += 1
+            try:
+                child = self._expand(node, j, node.target)
+            except Reject as why:
+                rejected[str(why)] = rejected.get(str(why), 0) + 1
+                tree.failed(j)
+                break
+            j = tree.add(child)
+            if self.goal.reached(child.state):
+                return j, n
+        return None, n
 
     def _h(self, mode: int) -> int:
         return self.h.get(mode, self.unreachable)

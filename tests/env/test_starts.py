@@ -1,0 +1,32 @@
+"""Random starts in any mode skip the modes that have no valid state, reproducibly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from reactdsl.env.starts import NoValidState, StartSampler
+
+
+def test_sample_any_skips_modes_without_states(lever) -> None:
+    starts = StartSampler(lever)
+    starts._probed = {0: False, 2: False}          # as if their probes had found nothing
+    modes = {starts.sample_any(np.random.default_rng([7, i])).mode for i in range(6)}
+    assert modes == {1}
+    assert starts.has_states(1) and 1 in starts._probed
+
+
+def test_sample_any_draws_do_not_depend_on_history(lever) -> None:
+    a, b = StartSampler(lever), StartSampler(lever)
+    for i in range(3):                              # b has drawn before, a has not
+        b.sample_any(np.random.default_rng([9, i]))
+    sa = a.sample_any(np.random.default_rng([3, 0]))
+    sb = b.sample_any(np.random.default_rng([3, 0]))
+    assert sa.mode == sb.mode and np.array_equal(sa.q, sb.q)
+
+
+def test_no_mode_with_states_is_a_clear_error(lever) -> None:
+    starts = StartSampler(lever)
+    starts._probed = dict.fromkeys(range(starts.n_modes), False)
+    with pytest.raises(NoValidState, match="no mode has a valid state"):
+        starts.sample_any(np.random.default_rng(0))
