@@ -251,7 +251,7 @@ def schema(
 
 
 from . import cli_check  # noqa: E402,F401,I001  (registers check)
-from . import cli_learning  # noqa: E402,F401  (registers train, run, evaluate)
+from . import cli_learning, cli_plan  # noqa: E402,F401  (register train, run, evaluate, plan)
 
 
 def main() -> None:

@@ -62,10 +62,14 @@ RolloutOpt = Annotated[bool, typer.Option(
 @app.command()
 def train(
     file: Task,
-    quick: Annotated[bool, typer.Option("--quick", help="Small preset that finishes in minutes "
-                                        "(800 data episodes of <= 15 decisions, 8 random "
-                                        "targets, 300 epochs of batch 64 at lr 1e-3).")
+    quick: Annotated[bool, typer.Option("--quick", help="Alias of --preset quick: finishes in "
+                                        "minutes (800 data episodes of <= 15 decisions, 8 "
+                                        "random targets, 300 epochs of batch 64 at lr 1e-3).")
                      ] = False,
+    preset: Annotated[str | None, typer.Option(
+        help="Named settings: 'paper' (§V-A as written: 10^4 episodes of <= 1000 decisions, "
+        "repeats 0-10, N_r 20, gamma 0.95, Adam 1e-4, batch 320, 100 epochs) or 'quick'. "
+        "Values the task file's learning: block sets explicitly win.")] = None,
     seed: Annotated[int | None, typer.Option(help="Seed of targets, data and network "
                                              "[default: learning.seed].")] = None,
     workers: Annotated[int | None, typer.Option(help="Data-generation workers [default: "
@@ -87,21 +91,26 @@ def train(
     """Generate offline data and train the switching policy (dueling double DQN).
 
     Running it again resumes: finished data shards and epochs are kept."""
-    from dataclasses import replace
-
-    from .learn.train import QUICK, Preset
+    from .learn.train import PRESETS, Preset
     from .learn.train import train as run_train
 
-    preset = QUICK if quick else Preset()
-    if episodes is not None:
-        preset = replace(preset, episodes=episodes)
-    if epochs is not None:
-        preset = replace(preset, epochs=epochs)
+    if quick and preset not in (None, "quick"):
+        err.print(f"error: --quick is --preset quick; it contradicts --preset {preset}",
+                  markup=False)
+        raise typer.Exit(EXIT_INVALID)
+    name = "quick" if quick else preset
+    if name is not None and name not in PRESETS:
+        err.print(f"error: --preset: unknown preset {name!r}; expected one of "
+                  f"{', '.join(sorted(PRESETS))}", markup=False)
+        raise typer.Exit(EXIT_INVALID)
+    chosen = PRESETS[name] if name else Preset()
+    overrides = {k: v for k, v in (("episodes", episodes), ("epochs", epochs)) if v is not None}
     output_folder("--output", output)
     with _user_errors(file):
-        res = run_train(file, out_dir=output, quick=quick, seed=seed, workers=workers,
-                        executor=executor.value, address=address, preset=preset,
-                        tensorboard=tensorboard, say=lambda m: err.print(m, markup=False))
+        res = run_train(file, out_dir=output, seed=seed, workers=workers,
+                        executor=executor.value, address=address, preset=chosen,
+                        overrides=overrides, tensorboard=tensorboard,
+                        say=lambda m: err.print(m, markup=False))
     out.print(f"policy: {res.policy}  ({res.transitions} transitions from {res.episodes} "
               f"episodes in {res.data_s:.0f} s, {res.epochs} epochs in {res.train_s:.0f} s, "
               f"final loss {res.final_loss:.4f})", markup=False, soft_wrap=True)
@@ -206,7 +215,13 @@ def _run_pictures(compiled, pol, res, file: Path, html: Path | None, meshes: Mes
 @app.command()
 def evaluate(
     file: Task,
-    policy: PolicyOpt,
+    policy: Annotated[Path | None, typer.Option(
+        "--policy", "-p", help="Policy file written by 'reactdsl train' (policy.zip).")] = None,
+    planner: Annotated[bool, typer.Option("--planner", help="Evaluate the constraint planner "
+                                          "instead of a policy (plan from one random start, "
+                                          "execute from another in the same mode).")] = False,
+    budget_s: Annotated[float, typer.Option("--budget-s", min=0.1, help="With --planner: "
+                                            "planning budget per trial (CPU s).")] = 60.0,
     trials: Annotated[int, typer.Option(min=1, help="Random starts in the start mode.")] = 100,
     seed: Annotated[int, typer.Option(help="Seed of the starts (trial i: rng([seed, i])).")
                     ] = 0,
@@ -232,6 +247,15 @@ def evaluate(
 ) -> None:
     """Success rate and execution time from random valid starts (60 s limit by default);
     with --disturb, the reactivity protocol (success, time, clearance, violations)."""
+    if planner:
+        from .cli_plan import evaluate_planner_command
+
+        evaluate_planner_command(file, trials=trials, seed=seed, budget_s=budget_s,
+                                 workers=workers, output=output)
+        return
+    if policy is None:
+        err.print("error: give --policy FILE (or --planner)", markup=False)
+        raise typer.Exit(EXIT_INVALID)
     from .compiler import compile_task
     from .learn.evaluate import TrialOptions
     from .learn.evaluate import evaluate as run_evaluate
