@@ -191,7 +191,8 @@ typedef struct {
     double *last_h;
     int last_h_n;
     /* work buffers */
-    double *rows, *rhs, *trows, *trhs, *gov, *gov_rhs;
+    double *rows, *rhs, *trows, *trhs, *gov, *gov_rhs, *gov_drift, *gov_left;
+    int *gov_idx;
     double *qm, *qdm, *lb, *ub, *qdd;
     double *cap, *a_k, *tmp;
     double *oMi, *J, *dJ, *V, *oMg, *results, *vs, *centers, *vel, *wr;

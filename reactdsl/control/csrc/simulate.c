@@ -17,7 +17,8 @@ void rd_core_free(rd_core *c) {
     void *bufs[] = {c->box_coupled, c->last_qdd, c->ns.P, c->ns.V, c->ns.N, c->ns.coords, c->ns.work,
                     c->obs.dd, c->obs.pred, c->obs.err, c->obs.dd_stamp, c->obs.pred_stamp,
                     c->obs.err_stamp, c->last_h, c->rows, c->rhs, c->trows, c->trhs, c->gov,
-                    c->gov_rhs, c->qm, c->qdm, c->lb, c->ub, c->qdd, c->cap, c->a_k, c->tmp,
+                    c->gov_rhs, c->gov_drift, c->gov_left, c->gov_idx, c->qm, c->qdm, c->lb,
+                    c->ub, c->qdd, c->cap, c->a_k, c->tmp,
                     c->oMi, c->J, c->dJ, c->V, c->oMg, c->results, c->vs, c->centers, c->vel,
                     c->wr, c->active, c->act, c->speed, c->d, c->jd, c->dd, c->drift, c->xa,
                     c->xb, c->nrm, c->mcv, c->corr, c->near, c->hit, c->keep, c->mslot,
@@ -72,8 +73,11 @@ rd_core *rd_core_new(const rd_spec *sp) {
     c->rhs = zalloc(R, d);
     c->trows = zalloc((size_t)R * n, d);
     c->trhs = zalloc(R, d);
-    c->gov = zalloc((size_t)64 * n, d);
-    c->gov_rhs = zalloc(64, d);
+    c->gov = zalloc((size_t)R * n, d);
+    c->gov_rhs = zalloc(R, d);
+    c->gov_drift = zalloc(R, d);
+    c->gov_left = zalloc(R, d);
+    c->gov_idx = zalloc(R, sizeof(int));
     c->qm = zalloc(n, d);
     c->qdm = zalloc(n, d);
     c->lb = zalloc(n, d);
@@ -110,7 +114,7 @@ rd_core *rd_core_new(const rd_spec *sp) {
     c->keep = zalloc(P, sizeof(int));
     c->mslot = zalloc(G, sizeof(int));
     c->pairs = zalloc(P, sizeof(int));
-    int soft_rows = R + 64 + P;
+    int soft_rows = 2 * R + P;
     c->soft = zalloc((size_t)soft_rows * n, d);
     c->u_all = zalloc(soft_rows, d);
     c->soft_rhs = zalloc(P, d);

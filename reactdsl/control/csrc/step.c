@@ -127,9 +127,8 @@ static int hard_rows(rd_core *c, int mode, const double *qm, const double *qdm, 
         memcpy(prow + (long)n * r, rows + (long)n * m->pin_rows[r], sizeof(double) * n);
     double *cap = c->cap;
     ns_capacity(c, K, prow, cap);
-    int hot[64];
-    double hot_drift[64], hot_left[64];
-    int nh = 0;
+    int *hot = c->gov_idx, nh = 0;
+    double *hot_drift = c->gov_drift, *hot_left = c->gov_left;
     double tau = c->s.tau, beta = c->s.fraction;
     for (int r = 0; r < K; ++r) {
         int i = m->pin_rows[r];
@@ -144,7 +143,7 @@ static int hard_rows(rd_core *c, int mode, const double *qm, const double *qdm, 
         rhs[i] = -rr - drift;
         double left = (1.0 - beta) * cap[r];
         double T = c->s.gov_horizon;
-        if (drift > left && e < drift * (T * T) && nh < 64) {
+        if (drift > left && e < drift * (T * T)) {
             hot[nh] = i;
             hot_drift[nh] = drift;
             hot_left[nh] = left;
