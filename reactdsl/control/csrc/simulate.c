@@ -14,7 +14,8 @@ void rd_core_free(rd_core *c) {
     rd_qp_free(&c->main_qp);
     rd_qp_free(&c->brake_qp);
     if (c->geo) rd_distance_free(c->geo->dist);
-    void *bufs[] = {c->box_coupled, c->last_qdd, c->ns.P, c->ns.V, c->ns.N, c->ns.coords, c->ns.work,
+    void *bufs[] = {c->box_coupled, c->last_qdd, c->ns.P, c->ns.V, c->ns.N, c->ns.coords,
+                    c->ns.work,
                     c->obs.dd, c->obs.pred, c->obs.err, c->obs.dd_stamp, c->obs.pred_stamp,
                     c->obs.err_stamp, c->last_h, c->rows, c->rhs, c->trows, c->trhs, c->gov,
                     c->gov_rhs, c->gov_drift, c->gov_left, c->gov_idx, c->qm, c->qdm, c->lb,
