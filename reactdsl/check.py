@@ -34,7 +34,9 @@ class ModeReport:
     tries: int = 0
     accepted: int = 0
     feasible: int = 0
-    """Candidates that met the constraints and limits (then collision-checked)."""
+    """Collision checks of candidates that met the constraints and limits; a repaired try
+    (bodies pushed apart after a first projection) is checked twice, so this can exceed
+    ``tries``."""
     collisions: Counter = field(default_factory=Counter)
     """Body pair -> feasible candidates in which it was below the margin."""
 
@@ -119,7 +121,8 @@ class _Recorder:
 
     def __call__(self, q: np.ndarray, t: float, mode: int) -> float:
         dmin, hits = self.below(q, t, mode)
-        if self.report is not None:
+        # the sampler also checks states of neighbour modes it seeds from: not this mode's
+        if self.report is not None and mode == self.report.index:
             self.report.feasible += 1
             self.report.collisions.update(p for p, _ in hits)
         return dmin

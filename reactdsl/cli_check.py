@@ -63,7 +63,8 @@ def check(
         out.print(line, markup=False, soft_wrap=True)
 
     say(f"{file}: {len(rep.modes)} modes, margin {rep.margin} m, up to {tries} candidates per "
-        "mode (feasible: meets the constraints and limits; accepted: also clear of collisions)")
+        "mode (feasible: collision checks of candidates meeting the constraints and limits, "
+        "a repaired candidate counts twice; accepted: also clear of collisions)")
     for m in rep.modes:
         line = (f"  mode {m.index} ({m.label}): {m.accepted}/{m.tries} accepted "
                 f"({100 * m.acceptance:.0f} %), {m.feasible} feasible")

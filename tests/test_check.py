@@ -25,8 +25,9 @@ def report(tmp_path_factory: pytest.TempPathFactory):
 def test_a_start_inside_an_obstacle_names_the_pair(report) -> None:
     start = report.modes[0]
     assert start.label == "box=on_table"
-    assert start.accepted == 0 and start.feasible == start.tries == 40
-    assert start.collisions.most_common(1)[0] == (("box", "post"), 40)
+    # every candidate that met the constraints had the box inside the post
+    assert start.accepted == 0 and start.tries == 40 and start.feasible >= 20
+    assert start.collisions.most_common(1)[0] == (("box", "post"), start.feasible)
     assert ("box", "post") in {p for p, _ in report.start_collisions}
     assert [m.label for m in report.unsampled] == ["box=on_table", "box=deep"]
 
@@ -48,8 +49,10 @@ def test_cli_check(tmp_path: Path) -> None:
                                    "--tries", "30", "--json", str(out)])
     assert res.exit_code == 1, res.output
     assert "Traceback" not in res.output
-    assert "mode 0 (box=on_table): 0/30 accepted (0 %), 30 feasible; colliding: box x post " \
-           "(30/30)" in res.output
+    line = next(x for x in res.output.splitlines() if x.startswith("  mode 0 "))
+    assert line.startswith("  mode 0 (box=on_table): 0/30 accepted (0 %), ")
+    n = int(line.split(", ")[1].split()[0])
+    assert n >= 15 and f"; colliding: box x post ({n}/{n})" in line
     assert "grasp 'deep' is blocked by the gripper's own collision bodies (" in res.output
     assert "2 mode(s) without a valid state in 30 tries: box=on_table; box=deep" in res.output
     data = json.loads(out.read_text())

@@ -34,6 +34,27 @@ def test_nominal_start_stacks_on_the_supports(compiled: rd.CompiledTask) -> None
     assert rd.simulator(compiled, s).mode_holds(s.mode)
 
 
+def test_the_no_slip_rows_make_the_stack_ride_the_drawer(compiled: rd.CompiledTask) -> None:
+    """In the pull mode the velocity-level rows g(q, q̇) of the box and the cube vanish only
+    when both move with the drawer: the drawer at v (along its axis, −x) with box and cube
+    still violates them; with box and cube at ẋ = −v they hold."""
+    pull = rd.mode(compiled, {"drawer": "pull", "box": "in_drawer", "cube": "on_box"})
+    s = rd.random_state(compiled, pull, seed=0)
+    names = rd.joints(compiled)
+    fn = compiled.mode_function(pull)
+    t = np.array([0.0])
+    still = s.qd.copy()
+    still[names.index("drawer")] += 0.1
+    g_still = np.array(fn.call_views(s.q, still, t)[4]).ravel()  # views: copy before reuse
+    along = still.copy()
+    along[names.index("box/x")] -= 0.1
+    along[names.index("cube/x")] -= 0.1
+    g_along = np.array(fn.call_views(s.q, along, t)[4]).ravel()
+    assert g_still.size >= 6  # x, y, yaw no-slip of the box and of the cube
+    assert np.abs(g_still).max() > 0.09
+    assert np.abs(g_along).max() < 1e-9
+
+
 def test_pulling_the_drawer_carries_the_box_and_the_cube(compiled: rd.CompiledTask) -> None:
     pull = rd.mode(compiled, {"drawer": "pull", "box": "in_drawer", "cube": "on_box"})
     s = rd.random_state(compiled, pull, seed=0)
@@ -43,11 +64,11 @@ def test_pulling_the_drawer_carries_the_box_and_the_cube(compiled: rd.CompiledTa
     sim.run(ModeTarget(rd.mode(compiled, {"drawer": "open", "box": "in_drawer",
                                           "cube": "on_box"})), 1.0)
     moved = sim.state.q[drawer] - d0
-    assert moved > 0.02  # the drawer opens (along −x)
+    assert moved > 1e-3  # the drawer opens (along −x); how far depends on the arm's start
     np.testing.assert_allclose(_x(compiled, sim.state.q, "box") - box0, [-moved, 0, 0],
-                               atol=2e-3)
+                               atol=2e-4)
     np.testing.assert_allclose(_x(compiled, sim.state.q, "cube") - cube0, [-moved, 0, 0],
-                               atol=2e-3)
+                               atol=2e-4)
     assert sim.mode_holds(pull)
 
 
