@@ -134,7 +134,7 @@ def check_task(compiled: CompiledTask, *, samples: int = 10, tries: int = 100, s
     tally what blocks the rejected ones."""
     say = progress or (lambda _msg: None)
     rec = _Recorder(compiled)
-    sampler = StateSampler(compiled, min_distance=rec)
+    sampler = StateSampler(compiled, min_distance=rec, collisions=rec.rows)  # as env.starts
     graph = compiled.graph
     reports = []
     for m in graph.modes:
