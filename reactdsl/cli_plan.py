@@ -48,7 +48,8 @@ def plan(
               f"{res.nodes} nodes, {res.expansions} expansions (rejected: {why})",
               markup=False, soft_wrap=True)
     if res.plan is None:
-        out.print(f"no plan found within {budget_s:g} s", markup=False)
+        out.print(f"no plan found within {budget_s:g} CPU s; closest mode reached: "
+                  f"{res.closest}", markup=False, soft_wrap=True)
         raise typer.Exit(1)
     out.print(f"plan: {len(res.plan.steps)} steps, {res.plan.planned_time_s:.2f} s simulated",
               markup=False)

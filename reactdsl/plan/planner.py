@@ -86,6 +86,8 @@ class PlanResult:
     expansions: int
     rejected: dict[str, int] = field(default_factory=dict)
     """Rejected expansions by reason."""
+    closest: str = ""
+    """Label of the mode closest to the goal (smallest h) that the tree reached."""
 
     @property
     def success(self) -> bool:
@@ -94,6 +96,7 @@ class PlanResult:
     def to_json(self) -> dict:
         return {"success": self.success, "planning_s": self.planning_s, "cpu_s": self.cpu_s,
                 "nodes": self.nodes, "expansions": self.expansions, "rejected": self.rejected,
+                "closest": self.closest,
                 "plan": self.plan.to_json() if self.plan else None}
 
 
@@ -149,8 +152,9 @@ class ConstraintPlanner:
                 found, n_ext = self._connect(tree, j, rejected)
                 expansions += n_ext
         plan = None if found is None else self._extract(tree, found)
+        closest = min(tree.nodes, key=lambda n: n.h).state.mode
         return PlanResult(plan, time.perf_counter() - t0, time.process_time() - c0,
-                          len(tree.nodes), expansions, rejected)
+                          len(tree.nodes), expansions, rejected, self._labels[closest])
 
     def _connect(self, tree: Tree, j: int, rejected: dict[str, int]) -> tuple[int | None, int]:
         """Extend a mode switch that is converging (the CONNECT step of RRT-Connect): while

@@ -36,6 +36,8 @@ class PlannerTrial:
     nodes: int
     steps: int
     modes: list[str]
+    closest: str = ""
+    """The planning tree's mode closest to the goal (where a failed search got to)."""
 
 
 @dataclass
@@ -90,13 +92,14 @@ def _trial(args: tuple[int, int]) -> PlannerTrial:
     plan_start = starts.sample(np.random.default_rng([seed, i, 1]))
     res = planner.plan(plan_start, np.random.default_rng([seed, i, 2]))
     if res.plan is None:
-        return PlannerTrial(False, False, res.planning_s, res.cpu_s, 0.0, res.nodes, 0, [])
+        return PlannerTrial(False, False, res.planning_s, res.cpu_s, 0.0, res.nodes, 0, [],
+                            res.closest)
     exec_start = starts.sample(np.random.default_rng([seed, i]))
     planner.controller.reset()
     sim = Simulator(compiled, planner.controller, exec_start)
     ex = execute(res.plan, sim, planner.goal, compiled.task.learning.horizon_s)
     return PlannerTrial(True, ex.success, res.planning_s, res.cpu_s, ex.time_s, res.nodes,
-                        len(res.plan.steps), ex.modes)
+                        len(res.plan.steps), ex.modes, res.closest)
 
 
 def evaluate_planner(task: str | Path, *, trials: int = 100, seed: int = 0,

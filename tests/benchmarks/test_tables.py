@@ -21,7 +21,7 @@ def _tables():
 def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
     tables = _tables()
     argv = ["lever", "--k", "1", "--trials", "1", "--episodes", "2", "--epochs", "1",
-            "--max-steps", "3", "--no-rollout", "--planner-nodes", "60",
+            "--max-steps", "3", "--no-rollout", "--planner-nodes", "150",
             "--planner-budget-s", "300", "--workers", "1", "--quiet", "--seed", "1",
             "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
     assert tables.main(argv) == 0
