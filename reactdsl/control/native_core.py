@@ -426,6 +426,7 @@ class NativeCore:
     # -- calls --------------------------------------------------------------------------------
     def reset(self) -> None:
         """``Controller.reset`` for the core's own carried state."""
+        self._alive()
         self.lib.rd_core_reset(self._core)
 
     def plan(self, mode: int, target: Target) -> tuple[Plan, tuple]:
@@ -477,6 +478,7 @@ class NativeCore:
                  record: np.ndarray | None = None) -> Events:
         """Up to ``steps`` controller steps of ``target`` from ``state`` (a ``sim.State``,
         updated in place); stops at a mode switch or (``check_goal``) the goal."""
+        self._alive()
         # fresh arrays, as the Python simulator makes each step: an array the caller holds
         # (a start configuration) is never changed in place
         state.q = np.array(state.q, dtype=float)
@@ -501,6 +503,7 @@ class NativeCore:
     def step(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
              ) -> tuple[np.ndarray, Events]:
         """One controller step without integration: (q̈, events of the step)."""
+        self._alive()
         plan, _keep = self.plan(mode, target)
         flats = self.flats(t, 1, self.controller.dt)
         q = np.ascontiguousarray(q, dtype=float)
@@ -523,8 +526,14 @@ class NativeCore:
 
     def last_qdd(self) -> np.ndarray:
         """q̈ of the last step (a copy)."""
+        self._alive()
         self.lib.rd_core_last_qdd(self._core, self._qdd.ctypes.data)
         return self._qdd.copy()
+
+    def _alive(self) -> None:
+        if not self._core:
+            raise RuntimeError("this native core is closed (its controller's world changed: "
+                               "take Controller.native_core() again)")
 
     def close(self) -> None:
         if self._core:

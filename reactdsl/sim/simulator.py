@@ -128,20 +128,24 @@ class Simulator:
         """Up to ``steps`` control steps of ``target``, stopping early once ``goal`` holds
         (checked before the first step and after each, as ``TaskEnv.step`` counts a
         decision); ``record`` gets (t, q, q̇, mode) after every step. Native: one C call
-        per stretch between mode switches; Python: ``step`` in a loop."""
+        per stretch between mode switches (a plain list ``record`` is filled afterwards);
+        Python, or a ``record`` whose ``append`` calls back: ``step`` in a loop."""
         core = self.native
         s = self.state
-        if core is None:
+        if core is None or (record is not None and type(record) is not list):
+            # step by step: the Python controller, or a recorder whose append calls back
+            # (``learn/step_tap.py``: probes that read or disturb the simulator between steps)
             min_d = np.inf
             reached = goal is not None and goal.reached(s)
             done = 0
             while done < steps and not reached:
-                res = self._step_python(target)
+                res = self.step(target)
                 done += 1
                 min_d = min(min_d, res.min_distance)
+                s = self.state
                 if record is not None:
                     record.append((s.t, s.q.copy(), s.qd.copy(), s.mode))
-                reached = goal is not None and goal.reached(s)
+                reached = goal is not None and goal.reached(self.state)
             return Advance(done, reached, min_d)
         done, min_d, reached = 0, np.inf, False
         n = len(s.q)
