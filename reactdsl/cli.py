@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from collections.abc import Iterator
@@ -267,13 +268,20 @@ def main() -> None:
     except ClickException as exc:
         exc.show()
         sys.exit(exc.exit_code)
+    # the work is done: a Ctrl-C while the interpreter shuts down must not kill it silently
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.exit(rc if isinstance(rc, int) else 0)
 
 
 def _interrupted() -> None:
     try:
-        err.print("interrupted", markup=False)
-    except BaseException:  # noqa: BLE001 - a second Ctrl-C while printing
+        sys.stderr.flush()
+    except BaseException:  # noqa: BLE001 - a second Ctrl-C, a closed stream
+        pass
+    try:
+        # straight to the descriptor: a console caught mid-write may print nothing
+        os.write(2, b"interrupted\n")
+    except OSError:
         pass
     sys.exit(130)
 

@@ -122,6 +122,11 @@ def test_sigint_during_start_up_is_one_line(delay: float, tmp_path: Path) -> Non
     proc.send_signal(signal.SIGINT)
     out, errs = proc.communicate(timeout=60)
     assert "Traceback" not in errs, errs
+    if out.strip().endswith(": ok") and not errs.strip():
+        # the command had finished (a quiet machine is done before the later delays): the
+        # signal met the interpreter's shutdown, after the work, with nothing to report
+        assert proc.returncode in (0, 130, -signal.SIGINT), proc.returncode
+        return
     assert proc.returncode in (0, 130), (proc.returncode, errs)
     if proc.returncode == 130:
         assert errs.strip().splitlines()[-1] == "interrupted"

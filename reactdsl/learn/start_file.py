@@ -55,6 +55,10 @@ def load_start(path: str | Path, compiled: CompiledTask) -> State:
         want = data["mode"]
         if not isinstance(want, dict):
             raise StartFileError(f"{path}: mode: expected a mapping object -> state")
+        for obj, state in want.items():
+            if not isinstance(state, str):
+                raise StartFileError(f"{path}: mode.{obj}: expected a state name (a placement, "
+                                     f"or a grasp such as arm/hand), got {state!r}")
         match = [m.index for m in graph.modes if m.matches(want)]
         if len(match) != 1:
             labels = ", ".join(m.label for m in graph.modes)
