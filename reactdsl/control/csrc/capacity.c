@@ -1,6 +1,23 @@
 /* Braking capacity over the constrained motion (capacity.py, NullSpace.capacity). */
 #include "rd.h"
 
+/* The capacity from the three projected candidates y (3 x n): the best js . y / max|y|
+   (a candidate with max|y| <= 1e-12 is skipped), or the box's `free` when the row is fixed. */
+static double best_candidate(int n, const double *js, const double *y, double free,
+                             double fixed_tol) {
+    double best = 0.0;
+    for (int c = 0; c < 3; ++c) {
+        const double *yc = y + (long)n * c;
+        double reach = 0.0, value = 0.0;
+        for (int i = 0; i < n; ++i) {
+            reach = rd_mx(reach, fabs(yc[i]));
+            value += js[i] * yc[i];
+        }
+        if (reach > 1e-12) best = rd_mx(best, value / reach);
+    }
+    return best > fixed_tol * free ? best : free;
+}
+
 /* rows: K x n, accel: n, P: n x n (symmetric), work: 8n. For each row j, with
    js = j o a: free = sum |js_i|; best = max over w in {sign(js), sign(P js), P js} of
    js . y / max|y|, y = P w (skipped when max|y| <= 1e-12); out = best if best >
@@ -42,17 +59,7 @@ void rd_capacity(int K, int n, const double *rows, const double *accel, const do
                 y2[i] += Pl[i] * w2;
             }
         }
-        double best = 0.0;
-        for (int c = 0; c < 3; ++c) {
-            const double *yc = y + (long)n * c;
-            double reach = 0.0, value = 0.0;
-            for (int i = 0; i < n; ++i) {
-                reach = rd_mx(reach, fabs(yc[i]));
-                value += js[i] * yc[i];
-            }
-            if (reach > 1e-12) best = rd_mx(best, value / reach);
-        }
-        out[k] = best > fixed_tol * free ? best : free;
+        out[k] = best_candidate(n, js, y, free, fixed_tol);
     }
 }
 
@@ -92,16 +99,6 @@ void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *
         project(n, r, V, w, y);
         project(n, r, V, w + n, y + n);
         project(n, r, V, pj, y + 2 * n);
-        double best = 0.0;
-        for (int c = 0; c < 3; ++c) {
-            const double *yc = y + (long)n * c;
-            double reach = 0.0, value = 0.0;
-            for (int i = 0; i < n; ++i) {
-                reach = rd_mx(reach, fabs(yc[i]));
-                value += js[i] * yc[i];
-            }
-            if (reach > 1e-12) best = rd_mx(best, value / reach);
-        }
-        out[k] = best > fixed_tol * free ? best : free;
+        out[k] = best_candidate(n, js, y, free, fixed_tol);
     }
 }
