@@ -15,14 +15,20 @@ The tiers are tried in order; the first one solved gives q̈. Every tier minimis
    hard and the limit barriers soft, a PR2 arm held its grasp by overshooting a joint limit
    by 0.55 rad, and the soft collision rows let it penetrate by 12 cm.
 3. ``clipped``: q̈ = clip(−q̇/τ, lb, ub), only if no solver answered at all.
+
+The tiers are a choice of which blocks' row groups stay hard, become least squares or turn
+soft (``TIERS``); the soft target is never part of them.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
+from .blocks.stack import Rows
 from .qp.interface import QPSolver
 from .qp.problem import QP
 
@@ -31,6 +37,23 @@ BRAKE_SLACK_WEIGHT = 1e4
 EQUALITY_WEIGHT = 1e2
 """Weight of ‖A q̈ − b‖² in the relaxed tier: W/100, so a soft row given up costs a hundredth
 of what the equality it makes room for is off (collisions first, the grasp kept closely)."""
+
+
+@dataclass(frozen=True)
+class Tier:
+    """Which of the step's row groups (``blocks.Stack.groups``) a tier keeps how: the box
+    is always hard, the soft target is always dropped."""
+
+    status: str
+    hard: tuple[str, ...]
+    least_squares: tuple[str, ...]
+    soft: tuple[str, ...]
+    """In this order (the C core stacks them alike)."""
+
+
+SOFT = ("collision", "inequality", "governor")
+TIERS = (Tier("braked", hard=("equality",), least_squares=(), soft=SOFT),
+         Tier("relaxed", hard=(), least_squares=("equality",), soft=SOFT))
 
 
 class Braking(NamedTuple):
@@ -53,30 +76,39 @@ class Fallback:
     def reset(self) -> None:
         self.solver.reset()
 
-    def brake(self, qd: np.ndarray, lb: np.ndarray, ub: np.ndarray, a_rows: np.ndarray,
-              a_rhs: np.ndarray, soft_rows: np.ndarray, soft_rhs: np.ndarray) -> Braking:
-        """q̈ from the first tier that solves (rows ``a_rows q̈ = a_rhs`` and soft rows
-        ``soft_rows q̈ ≤ soft_rhs``)."""
-        for hard_eq, status in ((True, "braked"), (False, "relaxed")):
-            sol = self._solve(qd, lb, ub, a_rows, a_rhs, soft_rows, soft_rhs, hard_eq=hard_eq)
+    def brake(self, qd: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+              groups: Mapping[str, Rows]) -> Braking:
+        """q̈ from the first tier of ``TIERS`` that solves, over the named row groups
+        (``equality``: rows A q̈ = b; the others rows S q̈ ≤ u); a group that is absent has
+        no rows."""
+        for tier in TIERS:
+            sol = self._solve(qd, lb, ub, tier, groups)
             if sol is not None:
-                return Braking(sol[0], status, sol[1])
+                return Braking(sol[0], tier.status, sol[1])
         return Braking(np.clip(-qd / self.tau, lb, ub), "clipped", "none")
 
-    def _solve(self, qd, lo, hi, a_rows, a_rhs, soft_rows, soft_rhs, *, hard_eq: bool
+    def _stacked(self, groups: Mapping[str, Rows], names: tuple[str, ...]) -> Rows:
+        parts = [groups[k] for k in names if k in groups and len(groups[k].rhs)]
+        if not parts:
+            return Rows(np.zeros((0, self.n)), np.zeros(0))
+        return Rows(np.concatenate([p.rows for p in parts]),
+                    np.concatenate([p.rhs for p in parts]))
+
+    def _solve(self, qd, lo, hi, tier: Tier, groups: Mapping[str, Rows]
                ) -> tuple[np.ndarray, str] | None:
+        soft_rows, soft_rhs = self._stacked(groups, tier.soft)
         n, k = self.n, len(soft_rows)
         h = np.zeros((n + k, n + k))
         h[np.arange(n), np.arange(n)] = 2 * (self.w_acc + self.w_zero)
         h[np.arange(n, n + k), np.arange(n, n + k)] = 2 * BRAKE_SLACK_WEIGHT
         grad = np.concatenate([2 * self.w_zero * qd / self.tau, np.zeros(k)])
-        if hard_eq:
-            a_mat, b = np.hstack([a_rows, np.zeros((len(a_rows), k))]), a_rhs
-        else:
-            h[:n, :n] += 2 * EQUALITY_WEIGHT * (a_rows.T @ a_rows)
-            grad[:n] -= 2 * EQUALITY_WEIGHT * (a_rows.T @ a_rhs)
-            a_mat, b = np.zeros((0, n + k)), np.zeros(0)
-        qp = QP(h, grad, A=a_mat, b=b, C=np.hstack([soft_rows, -np.eye(k)]), u=soft_rhs,
+        a_rows, a_rhs = self._stacked(groups, tier.hard)
+        ls_rows, ls_rhs = self._stacked(groups, tier.least_squares)
+        if len(ls_rows):
+            h[:n, :n] += 2 * EQUALITY_WEIGHT * (ls_rows.T @ ls_rows)
+            grad[:n] -= 2 * EQUALITY_WEIGHT * (ls_rows.T @ ls_rhs)
+        qp = QP(h, grad, A=np.hstack([a_rows, np.zeros((len(a_rows), k))]), b=a_rhs,
+                C=np.hstack([soft_rows, -np.eye(k)]), u=soft_rhs,
                 lb=np.concatenate([lo, np.zeros(k)]), ub=np.concatenate([hi, np.full(k, np.inf)]))
         sol = self.solver.solve(qp)
         if not sol.ok:

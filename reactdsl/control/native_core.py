@@ -39,6 +39,8 @@ import numpy as np
 from ..codegen import CodegenError, Compiler, default_cache_root
 from . import native
 from .barrier import CAPACITY_RESERVE, MIN_BRAKING, SPEED_HORIZON
+from .blocks.governor import GOVERNOR_STEP
+from .blocks.hard_rows import GOVERNOR_HORIZON
 from .capacity import FIXED_TOL, RANK_TOL, REFRESH
 from .daqp_source import DAQP_FILES, DAQP_FLAGS, daqp_sources
 from .drift_observer import MAX_CORRECTION, MAX_DT, SMOOTHING
@@ -301,7 +303,7 @@ class NativeCore:
         compiled, n = ctl.compiled, ctl.nq
         graph = compiled.graph
         nm = len(graph.modes)
-        fns = (Fn * nm)(*[self._fn(f) for f in ctl._fns])
+        fns = (Fn * nm)(*[self._fn(f) for f in ctl.hard.fns])
         self._keep.append(fns)
         sigmas = (Sigma * nm)()
         self._keep.append(sigmas)
@@ -316,11 +318,12 @@ class NativeCore:
             sg.fn, sg.nf, sg.ng = k, len(pos), len(vel)
             max_rows = max(max_rows, len(eq))
             sg.eq = self._arr(eq, np.uint8)
-            sg.eq_rows = self._arr(ctl._eq_rows[k], np.int32)
-            sg.n_eq = len(ctl._eq_rows[k])
+            sg.eq_rows = self._arr(ctl.plans.eq_rows[k], np.int32)
+            sg.n_eq = len(ctl.plans.eq_rows[k])
             ineq = np.flatnonzero(~eq)
             sg.in_rows, sg.n_in = self._arr(ineq, np.int32), len(ineq)
-            sg.pin_rows, sg.n_pin = self._arr(ctl._pos_ineq[k], np.int32), len(ctl._pos_ineq[k])
+            pin = ctl.plans.pos_ineq[k]
+            sg.pin_rows, sg.n_pin = self._arr(pin, np.int32), len(pin)
             if coll is not None:
                 mp = coll.modes[k]
                 sg.coll = coll._kernels.modes[id(mp)][1] if len(mp.pair_ids) else 0
@@ -345,7 +348,7 @@ class NativeCore:
                      min_braking=MIN_BRAKING, reserve=CAPACITY_RESERVE, horizon=SPEED_HORIZON,
                      limit_fraction=LIMIT_BRAKING_FRACTION, rank_tol=RANK_TOL,
                      fixed_tol=FIXED_TOL, refresh=REFRESH,
-                     gov_horizon=_governor()[0], gov_step=_governor()[1], obs_max_dt=MAX_DT,
+                     gov_horizon=GOVERNOR_HORIZON, gov_step=GOVERNOR_STEP, obs_max_dt=MAX_DT,
                      obs_max_corr=MAX_CORRECTION, obs_smooth=SMOOTHING,
                      brake_weight=BRAKE_SLACK_WEIGHT, equality_weight=EQUALITY_WEIGHT,
                      tol_p=tol.position, tol_v=tol.velocity, goal_tol=tol.position,
@@ -353,7 +356,7 @@ class NativeCore:
         spec = Spec(s=s, n_modes=nm, fns=ctypes.addressof(fns), modes=ctypes.addressof(sigmas),
                     neighbours=self._arr(neighbours, np.uint8), box_table=self._arr(box),
                     accel=self._arr(b.accel), accel_ns=self._arr(ctl.null_space.accel),
-                    robot=self._arr(ctl._robot_float), max_rows=max_rows)
+                    robot=self._arr(ctl.target_block.robot_float), max_rows=max_rows)
         self._goal_modes = frozenset(graph.goal)
         lib = compiled.constraints
         eqs = [np.full(lib.constraints[c].rows, lib.constraints[c].equality)
@@ -443,7 +446,7 @@ class NativeCore:
         return plan, keep
 
     def _make_plan(self, mode: int, target: Target) -> tuple[Plan, tuple]:
-        p = self.controller._plan(mode, target)
+        p = self.controller.plan(mode, target)
         q_t = np.ascontiguousarray(target.q, dtype=float) if isinstance(target, ConfigTarget) \
             else np.zeros(0)
         t_eq = np.ascontiguousarray(p.t_eq, dtype=np.int32)
@@ -545,9 +548,3 @@ class NativeCore:
             self.close()
         except Exception:  # noqa: BLE001 - interpreter shutdown
             pass
-
-
-def _governor() -> tuple[float, float]:
-    from .controller import GOVERNOR_HORIZON, GOVERNOR_STEP
-
-    return GOVERNOR_HORIZON, GOVERNOR_STEP

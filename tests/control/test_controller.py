@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from reactdsl.control.blocks.governor import Governor
+from reactdsl.control.blocks.hard_rows import Hot
 from reactdsl.control.controller import Controller
 from reactdsl.control.qp.piqp_backend import PiqpSolver
 from reactdsl.control.qp.problem import failed_solution
@@ -49,7 +51,7 @@ def test_failed_qp_brakes_and_never_returns_nan(lever_compiled, monkeypatch) -> 
     assert np.all(res.qdd >= lb - 1e-9) and np.all(res.qdd <= ub + 1e-9)
     # braking slows the robot down
     assert np.dot(res.qdd[:6], qd[:6]) < 0
-    monkeypatch.setattr(ctl.brake_solver, "solve",
+    monkeypatch.setattr(ctl.fallback.solver, "solve",
                         lambda qp: failed_solution(qp.n, "failed", "test", -1))
     res = ctl.step(c.graph.start, ConfigTarget(q + 0.3), q, qd, 0.0)
     assert res.status == "clipped"
@@ -85,7 +87,7 @@ def test_governor_rows_are_the_growth_of_the_velocity_product_term(lever_compile
     c = lever_compiled
     ctl = Controller(c, collisions=False)
     grasp = next(m.index for m in c.graph.modes if m.held())
-    ineq = ctl._pos_ineq[grasp]
+    ineq = ctl.plans.pos_ineq[grasp]
     assert len(ineq)
     rng = np.random.default_rng(4)
     q, qd = _start(c)
@@ -93,8 +95,8 @@ def test_governor_rows_are_the_growth_of_the_velocity_product_term(lever_compile
     qd = rng.normal(0.0, 0.5, len(q))
     v = rng.normal(0.0, 1.0, len(q))
     f, jac, fd, fdd0 = (np.array(x) for x in ctl.evaluate(grasp, q, qd, 0.0)[:4])
-    g, rhs = ctl._governor(grasp, q, qd, 0.0, ineq, jac[ineq], fdd0.ravel()[ineq],
-                           np.zeros(len(ineq)))
+    hot = Hot(ineq, jac[ineq], fdd0.ravel()[ineq], np.zeros(len(ineq)))
+    g, rhs = Governor(ctl.hard).rows(grasp, q, qd, 0.0, hot)
     eps = 1e-6
     up = np.array(ctl.evaluate(grasp, q, qd + eps * v, 0.0)[3]).ravel()[ineq]
     np.testing.assert_allclose(g @ v, (up - fdd0.ravel()[ineq]) / eps, rtol=1e-3, atol=1e-3)

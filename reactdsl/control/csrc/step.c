@@ -1,13 +1,15 @@
-/* One controller step (controller.py, Controller._step), as blocks that each add rows or
-   cost terms to the QP of x = [qdd, eps]:
+/* One controller step (controller.py, Controller.step), as the row blocks of
+   control/blocks/, one function each, adding rows or cost terms to the QP of x = [qdd, eps]:
 
-   hard_rows      controller._hard_rows   J qdd (= or <=) -Kp f - Kd fd - fdd0, the braking
-                                          barrier on position-level inequalities, governor
-   box            limits.py               lb <= qdd <= ub (coupled capacities in a grasp)
-   collision      collision.py, barrier.py  -J_d qdd <= drift - need
-   target         controller._step        least squares / slackened rows of sigma', k_q'
-   cost           controller._hessian     w_a|qdd|^2 + w_0|qdd + qd/tau|^2 + targets
-   fallback       fallback.py             braked, relaxed, clipped tiers
+   hard_rows          blocks/hard_rows.py          J qdd (= or <=) -Kp f - Kd fd - fdd0, the
+                                                   braking barrier on position inequalities
+   joint_box          blocks/joint_box.py          lb <= qdd <= ub (coupled capacities in a grasp)
+   governor_rows      blocks/governor.py           2 dJ qdd <= -(fdd0 - (1 - beta) c)/tau
+   collision_barrier  blocks/collision_barrier.py  -J_d qdd <= drift - need
+   regularisation     blocks/regularisation.py     w_a|qdd|^2 + w_0|qdd + qd/tau|^2
+   soft_target        blocks/target.py             least squares / slackened rows of sigma', k_q'
+   stack_qp           blocks/stack.py              the QP's rows in the blocks' order
+   brake              fallback.py                  braked, relaxed, clipped tiers
 
    The numbers follow the Python reference operation for operation where the order of
    floating-point operations is visible (elementwise work); dot products run left to right
@@ -107,11 +109,13 @@ static void ns_update(rd_core *c, int mode, const double *rows) {
     }
 }
 
-/* ---- hard rows of sigma: damped rows, the braking barrier on position inequalities,
-        governor rows (controller._hard_rows, _governor) --------------------------------- */
+/* ---- hard rows of sigma: damped rows, the braking barrier on position inequalities
+        (blocks/hard_rows.py, HardRows.contribute) ------------------------------------- */
 
+/* Fills c->rows, c->rhs and marks the inequality rows that need governor rows (c->gov_idx,
+   gov_drift, gov_left: *n_hot of them). */
 static int hard_rows(rd_core *c, int mode, const double *qm, const double *qdm, double tm,
-                     int *n_gov) {
+                     int *n_hot) {
     const rd_sigma *m = c->modes + mode;
     int n = c->s.nq;
     double *rows = c->rows, *rhs = c->rhs;
@@ -119,7 +123,7 @@ static int hard_rows(rd_core *c, int mode, const double *qm, const double *qdm, 
     rd_fn *f = c->fns + m->fn;
     const double *F = f->dense[0], *Fd = f->dense[2], *F0 = f->dense[3];
     ns_update(c, mode, rows);
-    *n_gov = 0;
+    *n_hot = 0;
     if (!m->n_pin) return 0;
     int K = m->n_pin;
     double *prow = c->tmp;
@@ -150,25 +154,46 @@ static int hard_rows(rd_core *c, int mode, const double *qm, const double *qdm, 
             ++nh;
         }
     }
-    if (!nh) return 0;
-    /* J at q + h qd, t + h (forward difference along the motion) */
-    double h = c->s.gov_step;
+    *n_hot = nh;
+    return 0;
+}
+
+/* ---- the joint-limit box (blocks/joint_box.py; limits.py) -------------------------- */
+
+static void joint_box(rd_core *c, const double *q, const double *qd) {
+    rd_box(c->s.nq, q, qd, c->ns.has_p ? c->box_coupled : c->box_table, c->s.tau, c->lb,
+           c->ub);
+}
+
+/* ---- governor rows (blocks/governor.py) ------------------------------------------ */
+
+/* c->gov, c->gov_rhs of the n_hot marked rows: J at q + h qd, t + h (a forward difference
+   along the motion), the request never more than the box gives. */
+static int governor_rows(rd_core *c, int mode, const double *qm, const double *qdm,
+                         double tm, int n_hot) {
+    if (!n_hot) return 0;
+    const rd_sigma *m = c->modes + mode;
+    rd_fn *f = c->fns + m->fn;
+    int n = c->s.nq;
+    double h = c->s.gov_step, tau = c->s.tau;
     double *qh = c->tmp;
     for (int j = 0; j < n; ++j) qh[j] = qm[j] + h * qdm[j];
     if (rd_fn_eval(f, qh, qdm, tm + h)) return -1;
     const double *J2 = f->dense[1];
-    for (int g = 0; g < nh; ++g) {
-        int i = hot[g];
+    for (int g = 0; g < n_hot; ++g) {
+        int i = c->gov_idx[g];
+        double *row = c->gov + (long)n * g;
         for (int j = 0; j < n; ++j)
-            c->gov[(long)n * g + j] =
-                2.0 * (J2[(long)m->nf * j + i] - rows[(long)n * i + j]) / h;
-        c->gov_rhs[g] = -(hot_drift[g] - hot_left[g]) / tau;
+            row[j] = 2.0 * (J2[(long)m->nf * j + i] - c->rows[(long)n * i + j]) / h;
+        double low = 0.0;
+        for (int j = 0; j < n; ++j) low += rd_mn(row[j] * c->lb[j], row[j] * c->ub[j]);
+        c->gov_rhs[g] = rd_mx(-(c->gov_drift[g] - c->gov_left[g]) / tau,
+                              low + c->s.reserve * fabs(low));
     }
-    *n_gov = nh;
     return 0;
 }
 
-/* ---- collision rows (collision.py, CollisionRows.rows; barrier.py) -------------------- */
+/* ---- collision rows (blocks/collision_barrier.py; collision.py, barrier.py) ----------- */
 
 /* oMg of every geometry: joint placement x geometry placement, or the moving frame's
    pose x the local placement (frames: F x 24 flat motions, moving_obstacle.py). */
@@ -428,78 +453,54 @@ static int brake(rd_core *c, const double *qd, int n_eq, const double *a_rows,
     return 3;
 }
 
-/* ---- the step ----------------------------------------------------------------------- */
+/* The collision block: the kept rows (collision_rows) and their right-hand sides
+   drift - need (barrier.py, BrakingBarrier.rhs) in c->soft_rhs; returns K or -1. */
+static int collision_barrier(rd_core *c, int mode, const double *q, const double *qd,
+                             double t, const double *flat, double *min_d) {
+    if (!c->geo) return 0;
+    int coll = collision_rows(c, mode, q, qd, t, flat, min_d);
+    if (coll <= 0) return coll;
+    const double *limit = NULL;
+    if (c->ns.has_p) {
+        for (int k = 0; k < coll; ++k) c->cap[k] = c->a_k[k] / c->s.fraction;
+        limit = c->cap;
+    }
+    rd_rhs(coll, c->s.nq, c->d, c->jd, c->dd, c->drift, c->a_k, c->lb, c->ub, limit,
+           c->s.margin, c->s.tau_c, c->s.tau_c * c->s.tau_c, c->s.reserve, c->soft_rhs);
+    return coll;
+}
 
-/* qdd (c->qdd) for mode sigma and the plan's target at (q, qd, t); flat: the moving frames
-   at t (NULL: none). Returns 0, or -1 when a generated function or coal failed. */
-int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *q,
-                       const double *qd, double t, const double *flat, rd_events *ev) {
+/* ---- the cost (blocks/regularisation.py, blocks/target.py) ------------------------- */
+
+/* H = 2(w_a + w_0) I on qdd (zero elsewhere), f = 2 w_0 qd / tau (zero on the slacks). */
+static void regularisation(rd_core *c, const double *qd, rd_qp *qp, int nx) {
     int n = c->s.nq;
-    const rd_sigma *m = c->modes + mode;
-    /* the midpoint state (controller._midpoint) */
-    double dt = c->s.dt, hh = 0.5 * dt;
-    int jump = !c->has_last || !(0.0 < t - c->last_t && t - c->last_t <= 1.5 * dt);
-    if (jump) rd_nullspace_reset(&c->ns);
-    for (int j = 0; j < n; ++j) {
-        double a = jump ? 0.0 : c->last_qdd[j];
-        c->qm[j] = q[j] + hh * qd[j] + 0.5 * hh * hh * a;
-        c->qdm[j] = qd[j] + hh * a;
-    }
-    double tm = t + hh;
-    int n_gov = 0;
-    if (hard_rows(c, mode, c->qm, c->qdm, tm, &n_gov)) return -1;
-    /* the box (limits.py), with coupled designs in a mode with equality rows */
-    rd_box(n, q, qd, c->ns.has_p ? c->box_coupled : c->box_table, c->s.tau, c->lb, c->ub);
-    /* governor rows: never ask a reduction the box cannot give */
-    for (int gi = 0; gi < n_gov; ++gi) {
-        const double *g = c->gov + (long)n * gi;
-        double low = 0.0;
-        for (int j = 0; j < n; ++j) low += rd_mn(g[j] * c->lb[j], g[j] * c->ub[j]);
-        c->gov_rhs[gi] = rd_mx(c->gov_rhs[gi], low + c->s.reserve * fabs(low));
-    }
-    double min_d = INFINITY;
-    int coll = 0;
-    if (c->geo) {
-        coll = collision_rows(c, mode, q, qd, t, flat, &min_d);
-        if (coll < 0) return -1;
-        if (coll) {
-            const double *limit = NULL;
-            if (c->ns.has_p) {
-                for (int k = 0; k < coll; ++k) c->cap[k] = c->a_k[k] / c->s.fraction;
-                limit = c->cap;
-            }
-            rd_rhs(coll, n, c->d, c->jd, c->dd, c->drift, c->a_k, c->lb, c->ub, limit,
-                   c->s.margin, c->s.tau_c, c->s.tau_c * c->s.tau_c, c->s.reserve,
-                   c->soft_rhs);
-        }
-    }
-    /* the soft target */
-    int k = plan->n_tin, m_count = 0;
-    if (plan->target >= 0) {
-        if (mode_rows(c, plan->target, c->qm, c->qdm, tm, c->trows, c->trhs)) return -1;
-        m_count = plan->n_teq;
-    }
-    int nx = n + k;
-    int n_in = m->n_in + n_gov, me = m->n_eq;
-    int mi = n_in + coll + k;
-    rd_qp *qp = &c->main_qp;
-    if (!rd_qp_data(qp, nx, me, mi)) return -1;
     double *H = qp->H, *f = qp->f;
-    /* cost (controller._hessian and the gradient of _step) */
     memset(H, 0, sizeof(double) * nx * nx);
+    for (int j = 0; j < n; ++j) H[(long)nx * j + j] = 2 * (c->s.w_acc + c->s.w_zero);
     for (int j = 0; j < n; ++j) f[j] = 2 * c->s.w_zero * qd[j] / c->s.tau;
     for (int j = n; j < nx; ++j) f[j] = 0.0;
-    double ws2 = 2 * c->s.w_slack;
+}
+
+/* The soft target's rows (sigma' at the midpoint into c->trows, c->trhs: read by stack_qp)
+   and cost terms: + 2 w_s M'M, - 2 w_s M'm, 2 w_s on the slacks. *m_count: its least-squares
+   rows. */
+static int soft_target(rd_core *c, const rd_plan *plan, const double *qm, const double *qdm,
+                       double tm, rd_qp *qp, int nx, int *m_count) {
+    int n = c->s.nq;
+    double *H = qp->H, *f = qp->f, ws2 = 2 * c->s.w_slack;
+    *m_count = 0;
     if (plan->config) {
         for (int j = 0; j < n; ++j) {
-            double mj = -c->s.kp * (c->qm[j] - plan->q_t[j]) - c->s.kd * c->qdm[j];
+            double mj = -c->s.kp * (qm[j] - plan->q_t[j]) - c->s.kd * qdm[j];
             f[j] = f[j] - ws2 * (mj * c->robot[j]);
-            H[(long)nx * j + j] = ws2 * c->robot[j];
+            H[(long)nx * j + j] += ws2 * c->robot[j];
+            *m_count += c->robot[j] != 0.0;
         }
-        m_count = 0;
-        for (int j = 0; j < n; ++j) m_count += c->robot[j] != 0.0;
-    } else if (plan->n_teq && plan->target >= 0) {
-        for (int a = 0; a < n; ++a) {
+    } else if (plan->target >= 0) {
+        if (mode_rows(c, plan->target, qm, qdm, tm, c->trows, c->trhs)) return -1;
+        *m_count = plan->n_teq;
+        for (int a = 0; a < n && plan->n_teq; ++a) {
             double s = 0.0;
             for (int r = 0; r < plan->n_teq; ++r)
                 s += c->trows[(long)n * plan->t_eq[r] + a] * c->trhs[plan->t_eq[r]];
@@ -509,13 +510,22 @@ int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *
                 for (int r = 0; r < plan->n_teq; ++r)
                     h += c->trows[(long)n * plan->t_eq[r] + a]
                          * c->trows[(long)n * plan->t_eq[r] + b];
-                H[(long)nx * a + b] = ws2 * h;
+                H[(long)nx * a + b] += ws2 * h;
             }
         }
     }
-    for (int j = 0; j < n; ++j) H[(long)nx * j + j] += 2 * (c->s.w_acc + c->s.w_zero);
     for (int j = n; j < nx; ++j) H[(long)nx * j + j] = ws2;
-    /* inequality rows: sigma's, governor, collision, target with slacks; then equalities */
+    return 0;
+}
+
+/* ---- the QP's rows (blocks/stack.py, Stack.qp) --------------------------------------- */
+
+/* Inequalities: sigma's, governor, collision, the target's with slacks; then sigma's
+   equalities; the box on qdd and eps >= 0. */
+static void stack_qp(rd_core *c, const rd_sigma *m, const rd_plan *plan, rd_qp *qp, int nx,
+                     int n_gov, int coll) {
+    int n = c->s.nq, k = plan->n_tin;
+    int mi = m->n_in + n_gov + coll + k, me = m->n_eq;
     double *A = qp->A;
     int r = 0;
     for (int i = 0; i < m->n_in; ++i, ++r) {
@@ -551,7 +561,70 @@ int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *
     }
     for (int j = 0; j < n; ++j) { qp->bl[j] = c->lb[j]; qp->bu[j] = c->ub[j]; }
     for (int j = n; j < nx; ++j) { qp->bl[j] = 0.0; qp->bu[j] = INFINITY; }
+}
+
+/* The fallback's groups (fallback.TIERS): soft rows collision, sigma's inequalities,
+   governor; the equalities for the hard or least-squares tier. */
+static int brake_step(rd_core *c, const rd_sigma *m, const double *qd, int n_gov, int coll) {
+    int n = c->s.nq, me = m->n_eq;
+    double *soft = c->soft;
+    for (int i = 0; i < coll; ++i) {
+        for (int j = 0; j < n; ++j) soft[(long)n * i + j] = -c->jd[(long)n * i + j];
+        c->u_all[i] = c->soft_rhs[i];
+    }
+    for (int i = 0; i < m->n_in; ++i) {
+        memcpy(soft + (long)n * (coll + i), c->rows + (long)n * m->in_rows[i],
+               sizeof(double) * n);
+        c->u_all[coll + i] = c->rhs[m->in_rows[i]];
+    }
+    for (int i = 0; i < n_gov; ++i) {
+        memcpy(soft + (long)n * (coll + m->n_in + i), c->gov + (long)n * i,
+               sizeof(double) * n);
+        c->u_all[coll + m->n_in + i] = c->gov_rhs[i];
+    }
+    double *a_rows = c->a_all, *a_rhs = c->b_all;
+    for (int i = 0; i < me; ++i) {
+        memcpy(a_rows + (long)n * i, c->rows + (long)n * m->eq_rows[i], sizeof(double) * n);
+        a_rhs[i] = c->rhs[m->eq_rows[i]];
+    }
+    return brake(c, qd, me, a_rows, a_rhs, coll + m->n_in + n_gov, soft, c->u_all, c->qdd);
+}
+
+/* ---- the step ----------------------------------------------------------------------- */
+
+/* qdd (c->qdd) for mode sigma and the plan's target at (q, qd, t); flat: the moving frames
+   at t (NULL: none). Returns 0, or -1 when a generated function or coal failed. */
+int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *q,
+                       const double *qd, double t, const double *flat, rd_events *ev) {
+    int n = c->s.nq;
+    const rd_sigma *m = c->modes + mode;
+    /* the midpoint state (midpoint.py) */
+    double dt = c->s.dt, hh = 0.5 * dt;
+    int jump = !c->has_last || !(0.0 < t - c->last_t && t - c->last_t <= 1.5 * dt);
+    if (jump) rd_nullspace_reset(&c->ns);
+    for (int j = 0; j < n; ++j) {
+        double a = jump ? 0.0 : c->last_qdd[j];
+        c->qm[j] = q[j] + hh * qd[j] + 0.5 * hh * hh * a;
+        c->qdm[j] = qd[j] + hh * a;
+    }
+    double tm = t + hh;
+    /* the blocks, in Controller.blocks' order */
+    int n_gov = 0;
+    if (hard_rows(c, mode, c->qm, c->qdm, tm, &n_gov)) return -1;
+    joint_box(c, q, qd);
+    if (governor_rows(c, mode, c->qm, c->qdm, tm, n_gov)) return -1;
+    double min_d = INFINITY;
+    int coll = collision_barrier(c, mode, q, qd, t, flat, &min_d);
+    if (coll < 0) return -1;
+    int k = plan->n_tin, nx = n + k, m_count = 0;
+    int mi = m->n_in + n_gov + coll + k, me = m->n_eq;
+    rd_qp *qp = &c->main_qp;
+    if (!rd_qp_data(qp, nx, me, mi)) return -1;
+    regularisation(c, qd, qp, nx);
+    if (soft_target(c, plan, c->qm, c->qdm, tm, qp, nx, &m_count)) return -1;
+    stack_qp(c, m, plan, qp, nx, n_gov, coll);
     /* H unchanged since the last solve of this workspace: DAQP keeps its factorisation */
+    const double *H = qp->H;
     int h_changed = 1;
     if (c->last_h_n == nx) {
         h_changed = 0;
@@ -567,29 +640,7 @@ int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *
         c->last_h_n = nx;
     } else {
         c->last_h_n = -1;             /* the workspace is gone: set up afresh */
-        /* soft rows: collision rows first, then sigma's inequalities and governor rows */
-        int ns_ = coll + n_in;
-        double *soft = c->soft;
-        for (int i = 0; i < coll; ++i) {
-            for (int j = 0; j < n; ++j) soft[(long)n * i + j] = -c->jd[(long)n * i + j];
-            c->u_all[i] = c->soft_rhs[i];
-        }
-        for (int i = 0; i < m->n_in; ++i) {
-            memcpy(soft + (long)n * (coll + i), c->rows + (long)n * m->in_rows[i],
-                   sizeof(double) * n);
-            c->u_all[coll + i] = c->rhs[m->in_rows[i]];
-        }
-        for (int i = 0; i < n_gov; ++i) {
-            memcpy(soft + (long)n * (coll + m->n_in + i), c->gov + (long)n * i,
-                   sizeof(double) * n);
-            c->u_all[coll + m->n_in + i] = c->gov_rhs[i];
-        }
-        double *a_rows = c->a_all, *a_rhs = c->b_all;
-        for (int i = 0; i < me; ++i) {
-            memcpy(a_rows + (long)n * i, c->rows + (long)n * m->eq_rows[i], sizeof(double) * n);
-            a_rhs[i] = c->rhs[m->eq_rows[i]];
-        }
-        status = brake(c, qd, me, a_rows, a_rhs, ns_, soft, c->u_all, c->qdd);
+        status = brake_step(c, m, qd, n_gov, coll);
     }
     if (coll) {
         /* the d-double-dot this solution predicts, for the observer */
@@ -604,7 +655,7 @@ int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *
     c->last_t = t;
     memcpy(c->last_qdd, c->qdd, sizeof(double) * n);
     ev->status = status;
-    ev->hard_rows = me + n_in + coll;
+    ev->hard_rows = me + m->n_in + n_gov + coll;
     ev->target_rows = m_count + k;
     ev->collision_rows = coll;
     ev->last_min_distance = min_d;
