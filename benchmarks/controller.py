@@ -66,6 +66,7 @@ class NaiveController(Controller):
         super().__init__(compiled, **kw)
         fns = _functions(compiled.symbols, compiled.graph, compiled.constraints)
         self._vm = [fns[mode_function_name(k)] for k in range(len(compiled.graph.modes))]
+        self.hard.evaluate = self.evaluate     # every block evaluates through the VM
 
     def evaluate(self, mode, q, qd, t):
         return tuple(np.asarray(x) for x in self._vm[mode].call([q, qd, t]))

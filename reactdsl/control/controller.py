@@ -23,7 +23,7 @@ step's box can give the row alone, ĉ_k = Σ max(J_d lb, J_d ub) + drift, is low
 
 Where an inequality row's velocity-product term f̈₀ outgrows what the barrier leaves for it,
 governor rows ``2 J̇ q̈ ≤ −(f̈₀ − (1 − β) c)/τ`` slow down the motion that feeds it
-(``_governor``).
+(``blocks.governor``).
 
 In a mode with equality rows (a grasp, a closed chain) the braking capacities of the
 collision rows, of σ's position-level inequality rows (also held by the braking barrier) and

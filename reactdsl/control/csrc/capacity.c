@@ -79,8 +79,33 @@ static void project(int n, int r, const double *V, const double *w, double *y) {
     }
 }
 
+/* project for two vectors at once (ya = P wa, yb = P wb): the same sums in the same order
+   as two calls, with the two dot products interleaved (one pass over V). */
+static void project2(int n, int r, const double *V, const double *wa, const double *wb,
+                     double *ya, double *yb) {
+    int null = r < 0, k = null ? -r : r;
+    for (int i = 0; i < n; ++i) {
+        ya[i] = null ? 0.0 : wa[i];
+        yb[i] = null ? 0.0 : wb[i];
+    }
+    for (int b = 0; b < k; ++b) {
+        const double *v = V + (long)n * b;
+        double sa = 0.0, sb = 0.0;
+        for (int i = 0; i < n; ++i) {
+            sa += v[i] * wa[i];
+            sb += v[i] * wb[i];
+        }
+        if (null)
+            for (int i = 0; i < n; ++i) { ya[i] += sa * v[i]; yb[i] += sb * v[i]; }
+        else
+            for (int i = 0; i < n; ++i) { ya[i] -= sa * v[i]; yb[i] -= sb * v[i]; }
+    }
+}
+
 /* rd_capacity with the projector in a low-rank form (project: r > 0 the row space V,
-   r < 0 a null-space basis; the same candidates and formulas, other rounding). work: 8n. */
+   r < 0 a null-space basis; the same candidates and formulas, other rounding). The third
+   candidate's product P (P js) is P js itself (P is a projector: P^2 = P), so it is not
+   formed again. work: 8n. */
 void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *accel,
                          const double *V, double fixed_tol, double *work, double *out) {
     double *js = work, *pj = work + n, *w = work + 2 * n, *y = work + 5 * n;
@@ -96,9 +121,8 @@ void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *
             w[l] = js[l] > 0 ? 1.0 : (js[l] < 0 ? -1.0 : 0.0);
             w[n + l] = pj[l] > 0 ? 1.0 : (pj[l] < 0 ? -1.0 : 0.0);
         }
-        project(n, r, V, w, y);
-        project(n, r, V, w + n, y + n);
-        project(n, r, V, pj, y + 2 * n);
+        project2(n, r, V, w, w + n, y, y + n);
+        memcpy(y + 2 * n, pj, sizeof(double) * n);
         out[k] = best_candidate(n, js, y, free, fixed_tol);
     }
 }
