@@ -102,12 +102,28 @@ static void project2(int n, int r, const double *V, const double *wa, const doub
     }
 }
 
+/* rd_select's test of row k with the design deceleration from capacity `cap`. */
+static int is_active(const rd_activation *act, int k, double cap) {
+    double a = rd_mx(act->fraction * cap, act->min_braking);
+    double v = rd_mx(-act->dd[k], 0.0);
+    return act->d[k] - act->margin < act->zone + v * (v / (2.0 * a) + act->horizon);
+}
+
 /* rd_capacity with the projector in a low-rank form (project: r > 0 the row space V,
    r < 0 a null-space basis; the same candidates and formulas, other rounding). The third
    candidate's product P (P js) is P js itself (P is a projector: P^2 = P), so it is not
-   formed again. work: 8n. */
+   formed again. work: 8n.
+
+   With `act` (the collision rows' activation data), a row that rd_select would drop even
+   with the third candidate's value as its capacity gets that value and skips the other two
+   products: the capacity is the best candidate (or the larger box value), so it is at least
+   that value, a larger capacity gives a larger design deceleration and a shorter braking
+   distance, and rd_select drops the row with either (every operation of the test is
+   monotonic in correctly rounded arithmetic). The kept rows and their capacities are those
+   of the full computation. */
 void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *accel,
-                         const double *V, double fixed_tol, double *work, double *out) {
+                         const double *V, double fixed_tol, double *work, double *out,
+                         const rd_activation *act) {
     double *js = work, *pj = work + n, *w = work + 2 * n, *y = work + 5 * n;
     for (int k = 0; k < K; ++k) {
         const double *row = rows + (long)n * k;
@@ -117,6 +133,18 @@ void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *
             free += fabs(row[i]) * accel[i];
         }
         project(n, r, V, js, pj);
+        if (act) {
+            double reach = 0.0, value = 0.0;
+            for (int i = 0; i < n; ++i) {
+                reach = rd_mx(reach, fabs(pj[i]));
+                value += js[i] * pj[i];
+            }
+            double lower = reach > 1e-12 ? rd_mx(0.0, value / reach) : 0.0;
+            if (!is_active(act, k, lower)) {
+                out[k] = lower;
+                continue;
+            }
+        }
         for (int l = 0; l < n; ++l) {
             w[l] = js[l] > 0 ? 1.0 : (js[l] < 0 ? -1.0 : 0.0);
             w[n + l] = pj[l] > 0 ? 1.0 : (pj[l] < 0 ? -1.0 : 0.0);

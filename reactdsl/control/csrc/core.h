@@ -212,8 +212,6 @@ void rd_observer_predicted(rd_observer *o, int K, const int *pairs, const double
 int rd_projector(int m, int n, const double *A, const double *accel, double rank_tol,
                  double *work, double *P, double *V);
 int rd_null_basis(int n, int k, const double *P, double *N, double *work);
-void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *accel,
-                         const double *V, double fixed_tol, double *work, double *out);
 int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *q,
                        const double *qd, double t, const double *flat, rd_events *ev);
 

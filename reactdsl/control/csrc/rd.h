@@ -79,6 +79,15 @@ void rd_rhs(int K, int nv, const double *d, const double *jd, const double *dd,
             const double *drift, const double *a, const double *lb, const double *ub,
             const double *limit, double margin, double tau, double tau2, double reserve,
             double *rhs);
+/* What rd_select tests, so that a capacity kernel can skip rows it proves inactive. */
+typedef struct {
+    const double *d, *dd;
+    double margin, zone, fraction, min_braking, horizon;
+} rd_activation;
+
+void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *accel,
+                         const double *V, double fixed_tol, double *work, double *out,
+                         const rd_activation *act);
 void rd_capacity(int K, int n, const double *rows, const double *accel, const double *P,
                  double fixed_tol, double *work, double *out);
 

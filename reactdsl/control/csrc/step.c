@@ -43,8 +43,11 @@ static int mode_rows(rd_core *c, int k, const double *q, const double *qd, doubl
 
 /* ---- the null space of the equality rows (capacity.py) -------------------------------- */
 
-/* capacities of K rows (NullSpace.capacity): |rows| a without equality rows */
-static void ns_capacity(rd_core *c, int K, const double *rows, double *out) {
+/* capacities of K rows (NullSpace.capacity): |rows| a without equality rows; with `act`
+   (collision rows), rows rd_select drops whatever their capacity may skip part of the work
+   (rd_capacity_lowrank). */
+static void ns_capacity_rows(rd_core *c, int K, const double *rows, double *out,
+                             const rd_activation *act) {
     int n = c->s.nq;
     if (!c->ns.has_p) {
         for (int k = 0; k < K; ++k) {
@@ -57,14 +60,17 @@ static void ns_capacity(rd_core *c, int K, const double *rows, double *out) {
     const rd_nullspace *ns = &c->ns;
     if (c->s.fast && 2 * ns->rank < n)
         rd_capacity_lowrank(K, n, ns->rank, rows, c->accel_ns, ns->V, c->s.fixed_tol,
-                            ns->work, out);
+                            ns->work, out, act);
     else if (c->s.fast && ns->nullity > 0 && 2 * ns->nullity < n)
         rd_capacity_lowrank(K, n, -ns->nullity, rows, c->accel_ns, ns->N, c->s.fixed_tol,
-                            ns->work, out);
+                            ns->work, out, act);
     else
         rd_capacity(K, n, rows, c->accel_ns, c->ns.P, c->s.fixed_tol, c->ns.work, out);
 }
 
+static void ns_capacity(rd_core *c, int K, const double *rows, double *out) {
+    ns_capacity_rows(c, K, rows, out, NULL);
+}
 
 static void ns_update(rd_core *c, int mode, const double *rows) {
     rd_nullspace *ns = &c->ns;
@@ -364,7 +370,9 @@ static int collision_rows(rd_core *c, int mode, const double *q, const double *q
     /* the barrier's active rows and design decelerations */
     const double *cap = NULL;
     if (c->ns.has_p) {
-        ns_capacity(c, K, c->jd, c->cap);
+        rd_activation act = {c->d, c->dd, c->s.margin, c->s.zone, c->s.fraction,
+                             c->s.min_braking, c->s.horizon};
+        ns_capacity_rows(c, K, c->jd, c->cap, &act);
         cap = c->cap;
     }
     int kept = rd_select(K, n, c->d, c->jd, c->dd, c->accel, cap, c->s.margin, c->s.zone,
