@@ -11,6 +11,8 @@ amplifies rounding.
 
 from __future__ import annotations
 
+import ctypes
+
 import importlib.util
 from pathlib import Path
 
@@ -197,6 +199,50 @@ def test_projector_matches_the_svd(tasks) -> None:
         vr = vt[s > 1e-9 * s[0]]
         assert got_rank == rank == len(vr)
         assert np.allclose(p, np.eye(n) - vr.T @ vr, atol=1e-12)
+
+
+class _Activation(ctypes.Structure):
+    _fields_ = [("d", ctypes.c_void_p), ("dd", ctypes.c_void_p)] + [
+        (k, ctypes.c_double) for k in ("margin", "zone", "fraction", "min_braking", "horizon")]
+
+
+def test_capacity_skip_keeps_the_rows_and_capacities_of_the_full_computation(tasks) -> None:
+    """rd_capacity_lowrank with the activation data: the rows rd_select keeps and their
+    capacities are those without it; the rows it skips are dropped either way."""
+    core = Controller(tasks["lever"]).native_core()
+    lib = core.lib
+    rng = np.random.default_rng(7)
+    n, m, K = 14, 4, 400
+    accel = rng.uniform(0.5, 8.0, n)
+    rows_eq = rng.normal(size=(m, n))
+    _, _, vt = np.linalg.svd(rows_eq * accel, full_matrices=False)
+    v = np.ascontiguousarray(vt)                       # the row space: P = I − VᵀV
+    jd = np.ascontiguousarray(rng.normal(size=(K, n)) * 0.3)
+    d = np.ascontiguousarray(rng.uniform(0.0, 0.6, K))
+    dd = np.ascontiguousarray(rng.normal(0.0, 1.0, K))
+    act = _Activation(d.ctypes.data, dd.ctypes.data, 0.02, 0.08, 0.5, 1e-3, 0.02)
+    work = np.zeros(8 * n)
+    full, fast = np.zeros(K), np.zeros(K)
+    for out, a in ((full, None), (fast, ctypes.byref(act))):
+        lib.rd_capacity_lowrank(ctypes.c_int(K), ctypes.c_int(n), ctypes.c_int(m),
+                                ctypes.c_void_p(jd.ctypes.data),
+                                ctypes.c_void_p(accel.ctypes.data),
+                                ctypes.c_void_p(v.ctypes.data), ctypes.c_double(1e-6),
+                                ctypes.c_void_p(work.ctypes.data),
+                                ctypes.c_void_p(out.ctypes.data), a)
+    kept = []
+    for cap in (full, fast):
+        keep, a_out = np.zeros(K, dtype=np.int32), np.zeros(K)
+        ptr = [ctypes.c_void_p(x.ctypes.data) for x in (d, jd, dd, accel, cap, keep, a_out)]
+        consts = [ctypes.c_double(x) for x in (0.02, 0.08, 0.5, 1e-3, 0.02)]
+        k = lib.rd_select(ctypes.c_int(K), ctypes.c_int(n), *ptr[:5], *consts, *ptr[5:])
+        kept.append((keep[:k].copy(), a_out[:k].copy()))
+    skipped = np.flatnonzero(fast != full)
+    assert len(skipped) > K // 10                     # the shortcut was taken
+    assert not np.isin(skipped, kept[0][0]).any()
+    np.testing.assert_array_equal(kept[0][0], kept[1][0])
+    np.testing.assert_array_equal(kept[0][1], kept[1][1])
+    assert np.all(fast <= full)
 
 
 def test_python_fallback_when_the_core_is_off(tasks, monkeypatch: pytest.MonkeyPatch) -> None:
