@@ -12,7 +12,6 @@ amplifies rounding.
 from __future__ import annotations
 
 import ctypes
-
 import importlib.util
 from pathlib import Path
 
