@@ -39,10 +39,9 @@ class Governor:
         return Rows(g, -(hot.drift - hot.allowed) / self.hard.tau)
 
     def contribute(self, stack: Stack) -> None:
-        hot = stack.extra.get("hot")
+        hot = stack.hot
         if hot is None:
             return
-        assert isinstance(hot, Hot)
         g_rows, g_rhs = self.rows(stack.mode, stack.qm, stack.qdm, stack.tm, hot)
         low = np.minimum(g_rows * stack.lb, g_rows * stack.ub).sum(axis=1)
         g_rhs = np.maximum(g_rhs, low + CAPACITY_RESERVE * np.abs(low))

@@ -11,7 +11,7 @@ e = −f, design deceleration β × the row's capacity over the constrained moti
 approach speed farther inside (a pointing cone approached fast overshot by 0.06 rad with
 the damped row). The equality rows set the null space (``capacity.NullSpace``) that the
 later blocks' capacities are taken over. Rows whose f̈₀ outgrows what the barrier leaves for
-it are handed to the ``Governor`` (``stack.extra["hot"]``).
+it are handed to the ``Governor`` (``stack.hot``).
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ class HardRows:
             hot = (drift > left) & (e < drift * GOVERNOR_HORIZON**2)
             if hot.any():
                 idx = ineq[hot]
-                stack.extra["hot"] = Hot(idx, rows[idx], drift[hot], left[hot])
+                stack.hot = Hot(idx, rows[idx], drift[hot], left[hot])
         plan = stack.plan
         stack.add("equality", Rows(rows[plan.eq], rhs[plan.eq]))
         stack.add("inequality", Rows(rows[plan.ineq], rhs[plan.ineq]))

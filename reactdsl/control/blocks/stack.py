@@ -17,7 +17,7 @@ factorisation, ``qp.daqp``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -36,7 +36,7 @@ class Rows(NamedTuple):
     rhs: np.ndarray
 
 
-@dataclass
+@dataclass(slots=True)
 class Stack:
     """One step's QP being built: the state, the plan, and what the blocks added so far.
 
@@ -65,8 +65,8 @@ class Stack:
     """(M, w): cost terms w‖M q̈ − m‖² (their gradients are in ``grad``)."""
     target_rows: int = 0
     min_distance: float = np.inf
-    extra: dict[str, object] = field(default_factory=dict)
-    """What one block leaves for a later one (``HardRows`` → ``Governor``)."""
+    hot: Any = None
+    """What ``HardRows`` leaves for the ``Governor`` (``hard_rows.Hot``, or None)."""
 
     @property
     def n(self) -> int:
