@@ -10,6 +10,7 @@ controllers by mode name in the simulator. Everything else in the package is int
     sim = rd.simulator(compiled)                   # at the nominal start, t = 0
     rd.drive(sim, "lever=arm_hand-lever_grip")     # k_σ' towards that mode until it holds
     sim.state.q, sim.state.mode                    # where it got
+    rd.stall(sim, "lever=arm_hand-lever_grip")     # None, or what holds a stopped k_σ'
 
 Units are those of the task file: q in rad or m, q̇ in rad/s or m/s, t in s. Actions of the
 learned policy are ``action(compiled, mode)`` for a mode-switch controller (action a < |Σ|
@@ -27,6 +28,7 @@ from .control.controller import Controller
 from .control.targets import ModeTarget
 from .graph.checks import CompileError, nominal_start
 from .sim.simulator import Simulator
+from .sim.stall import Stall
 from .sim.state import State
 from .spec import Problem, SpecError, TaskSpec, load_task, load_text
 from .spec.rules import Condition
@@ -34,7 +36,7 @@ from .spec.rules import Condition
 __all__ = [
     "CompileError", "CompiledTask", "Problem", "SpecError", "TaskSpec", "action", "compile",
     "controller", "drive", "joints", "load", "load_text", "mode", "modes", "random_state",
-    "simulator", "start_state", "transitions",
+    "simulator", "stall", "start_state", "transitions",
 ]
 
 load = load_task
@@ -136,3 +138,15 @@ def drive(sim: Simulator, which: int | str | Condition, *, timeout_s: float = 10
             return True
         sim.step(target)
     return sim.state.mode == target.mode
+
+
+def stall(sim: Simulator, which: int | str | Condition) -> Stall | None:
+    """What holds the mode-switch controller towards a mode when the robot has stopped short
+    of it (``drive`` returned False): the collision pairs at their margin, the joint limits
+    and hard rows at their bound (``Stall.blockers``, ``Stall.describe()``); None while the
+    robot moves or once the target's rows hold."""
+    from .sim.stall import episode_stall
+
+    m = mode(sim.compiled, which)
+    return episode_stall(sim.compiled, sim.state, ModeTarget(m),
+                         f"to {sim.compiled.graph.modes[m].label}")

@@ -179,6 +179,14 @@ def run(
     out.print("modes: " + " -> ".join(res.modes), markup=False, soft_wrap=True)
     out.print("actions: " + ", ".join(pol.actions.label(a) for a in res.actions), markup=False,
               soft_wrap=True)
+    if not res.success and res.actions:
+        from .sim.stall import episode_stall
+
+        a = res.actions[-1]
+        stall = episode_stall(compiled, env.state, pol.actions.target(a), pol.actions.label(a),
+                              res.trajectory.t, res.trajectory.qd)
+        if stall is not None:  # name what holds the controller (docs/dsl.md, Errors)
+            out.print(stall.describe(), markup=False, soft_wrap=True)
     out.print(f"trajectory: {traj_path}   picture: {plot_path}", markup=False)
     pictures = _run_pictures(compiled, pol, res, file, html, html_meshes,
                              traj_path.with_name(traj_path.stem))

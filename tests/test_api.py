@@ -45,5 +45,6 @@ def test_drive_controllers_by_mode_name(lever: rd.CompiledTask) -> None:
     assert rd.drive(sim, {"lever": "held"})
     assert rd.drive(sim, "lever=open")
     assert sim.state.mode in lever.graph.goal
+    assert rd.stall(sim, "lever=open") is None  # reached: nothing holds it
     s = rd.random_state(lever, "lever=open", seed=1)
     assert s.mode == 1 and s.q.shape == (lever.world.nq,)

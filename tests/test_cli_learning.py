@@ -110,3 +110,37 @@ def test_crafted_policy_runs_nothing_and_is_exit_2(name: str, tmp_path: Path,
             isinstance(res.exception, SystemExit)
         assert not marker.exists()
     assert not (tmp_path / "t.npz").exists() and not (tmp_path / "e.json").exists()
+
+
+def test_run_names_the_pair_that_blocks_a_stalled_controller(tmp_path: Path) -> None:
+    """A lever behind a tall wall (tests/fixtures/good/stall_wall.yaml) and a policy whose
+    head always picks the grasp: the grasp controller stalls at the wall's margin and
+    ``run`` says which pair holds it."""
+    import torch
+
+    from reactdsl.learn.dqn.network import DuelingHead
+    from reactdsl.learn.policy import Policy
+
+    task = str(ROOT / "tests" / "fixtures" / "good" / "stall_wall.yaml")
+    res = runner.invoke(app, ["train", task, "--quick", "--episodes", "2", "--epochs", "1",
+                              "--workers", "1", "-o", str(tmp_path / "run"),
+                              "--no-tensorboard"])
+    assert res.exit_code == 0, res.output
+    path = tmp_path / "run" / "policy.zip"
+    pol = Policy.load(path)
+    grasp = list(pol.actions.modes).index("lever=arm_hand-lever_grip")
+    for net in (pol.model.q_net, pol.model.q_net_target):
+        for m in net.modules():
+            if isinstance(m, DuelingHead):
+                with torch.no_grad():
+                    m.advantage.weight.zero_()
+                    m.advantage.bias.zero_()
+                    m.advantage.bias[grasp] = 1.0
+    pol.save(path)
+    res = runner.invoke(app, ["run", task, "--policy", str(path), "--no-rollout",
+                              "-t", str(tmp_path / "t.npz")])
+    assert res.exit_code == 1, res.output
+    assert "goal NOT reached" in res.output
+    line = next(s for s in res.output.splitlines() if s.startswith("stalled since"))
+    assert "controller to lever=arm_hand-lever_grip at rest" in line
+    assert "blocked by collision arm/" in line and " x wall at 0.020" in line, line

@@ -63,10 +63,14 @@ class ActionSet:
         return f"to {self.modes[a]}" if a < self.n_modes else f"to q'{a - self.n_modes}"
 
     def to_json(self) -> dict:
-        return {"modes": list(self.modes), "configs": self.configs.tolist()}
+        out = {"modes": list(self.modes), "configs": self.configs.tolist()}
+        # the width of an empty target list (data identities of other sets stay as they were)
+        return out if len(self.configs) else out | {"coordinates": int(self.configs.shape[1])}
 
     @classmethod
     def from_json(cls, data: dict) -> ActionSet:
         configs = np.asarray(data["configs"], dtype=float)
-        return cls(tuple(data["modes"]), configs.reshape(len(configs), -1))
+        # ``random_targets: 0`` stores [], whose width only "coordinates" gives
+        width = int(data.get("coordinates", -1)) if not len(configs) else -1
+        return cls(tuple(data["modes"]), configs.reshape(len(configs), width))
 
