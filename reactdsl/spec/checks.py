@@ -227,6 +227,7 @@ class Checker:
                 pp: PathT = (*p, "placements", name)
                 for k, ref in enumerate(pl.support):
                     self.body(ref, (*pp, "support", k))
+                    self.whole_support(ref, (*pp, "support", k))
                 if name == HELD:
                     self.add(pp, f"'{HELD}' is reserved for 'any grasp'; rename the placement")
                 if pl.kind == "q":
@@ -389,6 +390,23 @@ class Checker:
                 "'robot/link', an object or an obstacle"
             self.add(path, f"'{ref}' is not a collision body ({what})"
                      + did_you_mean(ref, bodies))
+
+    def whole_support(self, ref: str, path: PathT) -> None:
+        """A support exempts the whole body it names from the object's collision rows, while
+        placed and while carried: an obstacle of several primitives (a bin: floor and walls)
+        or a whole robot would exempt far more than the contact the placement needs."""
+        if ref in self.n.robots:
+            self.add(path, f"'{ref}' is a whole robot: a support exempts every body it names "
+                     f"from the object's collision rows, placed and carried; name the link "
+                     f"the object rests on ('{ref}/<link>')")
+            return
+        obstacle = next((ob for ob in self.t.obstacles if ob.name == ref), None)
+        unnamed = [g for g in obstacle.geometry if not g.name] if obstacle is not None else []
+        if len(unnamed) > 1:
+            self.add(path, f"obstacle '{ref}' has {len(unnamed)} unnamed geometry entries: a "
+                     f"support exempts every one of them (walls included) from the object's "
+                     f"collision rows, placed and carried; give the entry the object rests on "
+                     f"a name ({{name: floor, box: ...}}) and write '{ref}/floor'")
 
     def coordinates(self) -> list[str]:
         """Names of the entries of q, as the world assembles them."""

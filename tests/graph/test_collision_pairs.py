@@ -60,9 +60,8 @@ def test_a_named_part_as_support_keeps_the_rest_of_the_obstacle_checked() -> Non
         assert ("bin/floor", "cube") not in parts[label], label
     assert ("bin/floor", "cube") in parts["cube=on_table"]
     assert ("arm/wrist_3_link", "bin/floor") in parts["cube=on_table"]
-    whole = pairs(text.replace("support: [bin/floor]", "support: [bin]"))
-    assert ("bin", "cube") not in whole["cube=top"] and ("bin/floor", "cube") not in \
-        whole["cube=top"]
+    # the whole bin as support (walls exempt while carried) is refused at validation
+    # (tests/fixtures/bad/support_whole_body.yaml)
 
 
 def test_obstacle_parts_are_checked_references() -> None:

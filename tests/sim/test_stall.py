@@ -70,3 +70,30 @@ def test_stalled_since_finds_the_start_of_the_final_rest() -> None:
     assert stalled_since(t, qd) == 2.0
     assert stalled_since(t, qd[::-1]) is None
     assert stalled_since(t, np.zeros((5, 1))) == 0.0
+
+
+def test_a_carried_cube_is_stopped_by_the_wall_of_the_bin_it_goes_into(tmp_path) -> None:
+    """Only the bin's floor is the cube's support (tests/fixtures/good/bin_support.yaml), so
+    the walls keep their rows while the cube is carried: driven straight at its placement in
+    the bin from outside, the cube stops at the wall instead of passing through (with the
+    whole bin as support it could; that form is now refused at validation). Here the wrist
+    reaches the wall's margin too, so the cube's pair is near, not at, its margin."""
+    from reactdsl.sim.safety import all_pairs
+
+    c = rd.compile(FIXTURE.with_name("bin_support.yaml"), tmp_path / "build")
+    sim = rd.simulator(c, rd.random_state(c, "cube=top", seed=3))  # the cube outside the bin
+    target = rd.controller(c, "cube=in_bin")
+    hulls = all_pairs(c)
+    owner = c.world.geometry_owner
+    closest = np.inf
+    for _ in range(round(8.0 / sim.dt)):
+        sim.step(target)
+        d = hulls.rows(sim.state.q, sim.state.qd, sim.state.t, sim.state.mode)[0]
+        closest = min([closest] + [dk for (a, b), dk in zip(hulls.row_names(), d, strict=True)
+                                   if {owner.get(a, a), owner.get(b, b)} == {"bin", "cube"}])
+    margin = c.task.collision.margin
+    assert sim.state.mode == rd.mode(c, "cube=top")  # not placed: the wall is in the way
+    # the cube's own shape (its box) clear of the walls, and near them: a row holds it
+    assert margin - 1e-3 < closest < margin + 0.015
+    stall = rd.stall(sim, "cube=in_bin")
+    assert stall is not None and "bin x cube" in [b.name for b in stall.blockers]
