@@ -31,3 +31,30 @@ def test_new_file_is_readable_and_parents_are_created(tmp_path: Path) -> None:
     assert stat.S_IMODE(path.stat().st_mode) == 0o644
     atomic_write(path, lambda f: f.write(b"\x89PNG"), binary=True)
     assert path.read_bytes() == b"\x89PNG"
+
+
+def test_writers_by_path_keep_the_suffix_and_the_mode_of_the_file_they_replace(
+        tmp_path: Path) -> None:
+    import json
+    import zipfile
+
+    from reactdsl.files import atomic_write_json, atomic_write_path
+
+    path = tmp_path / "p.zip"
+    seen: list[str] = []
+
+    def fill(tmp: str) -> None:
+        seen.append(tmp)
+        with zipfile.ZipFile(tmp, "w") as z:
+            z.writestr("a.json", "{}")
+    atomic_write_path(path, fill)
+    assert seen[0].endswith(".zip") and Path(seen[0]).name.startswith(".p.zip.")
+    assert zipfile.ZipFile(path).namelist() == ["a.json"]
+    path.chmod(0o600)
+    atomic_write_path(path, fill)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o600  # a private file stays private
+    with pytest.raises(ValueError, match="no"):
+        atomic_write_path(path, lambda tmp: (_ for _ in ()).throw(ValueError("no")))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.zip"]
+    atomic_write_json(tmp_path / "s.json", {"b": 1, "a": [2]})
+    assert json.loads((tmp_path / "s.json").read_text()) == {"a": [2], "b": 1}

@@ -30,13 +30,14 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..files import atomic_write_text
 from .c_compiler import Compiler
 from .cache_key import KeyParts, cache_key, environment, file_sha256
 from .compiled_function import CompiledFunction
 from .errors import CodegenError
 from .library import Library, StaleLibrary, _dlclose
 from .lock import build_lock, clean_stale
-from .manifest import FunctionEntry, Manifest, write_atomic
+from .manifest import FunctionEntry, Manifest
 from .names import sanitize_file_stem, unique_c_names
 from .source import generate_c
 
@@ -236,7 +237,7 @@ def _publish(tmp: Path, dest: Path, manifest: Manifest, key: str, in_cache: bool
             old = None
         for fname in (manifest.library, manifest.source):
             os.replace(tmp / fname, dest / fname)
-        write_atomic(dest / "manifest.json", manifest.to_json().encode("utf-8"))
+        atomic_write_text(dest / "manifest.json", manifest.to_json())
         if old is not None and old.library != manifest.library:
             (dest / old.library).unlink(missing_ok=True)
     try:

@@ -9,11 +9,11 @@ It also records the tools (reactdsl, CasADi, compiler version, command, flags) a
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..files import atomic_write_text
 from .cache_key import FORMAT
 
 MANIFEST_NAME = "manifest.json"
@@ -76,17 +76,4 @@ class Manifest:
 
     def write(self, folder: Path) -> None:
         """Write atomically (temporary file, fsync, rename)."""
-        write_atomic(folder / MANIFEST_NAME, self.to_json().encode("utf-8"))
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see the old file or the whole new one."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(4).hex()}.tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+        atomic_write_text(folder / MANIFEST_NAME, self.to_json())

@@ -1,7 +1,6 @@
 """Algorithm-independent pieces of the learning core (cf. ``stable_baselines3.common``)."""
 
 from .callbacks import EpochCallback, EpochStats
-from .checkpoint import atomic_write_bytes, atomic_write_json
 from .dataset import Transitions
 from .determinism import deterministic_torch, seed_everything
 from .logging import make_logger, tensorboard_available
@@ -12,8 +11,6 @@ __all__ = [
     "EpochStats",
     "SpacesOnlyEnv",
     "Transitions",
-    "atomic_write_bytes",
-    "atomic_write_json",
     "deterministic_torch",
     "make_logger",
     "seed_everything",

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import ReactdslError
-from .checkpoint import atomic_write
+from ...files import atomic_write_path
 
 ARRAY_DIR = "arrays/"
 MAX_BYTES = 1 << 30
@@ -58,7 +58,7 @@ def write_array_zip(path: str | Path, documents: Mapping[str, Any],
                 np.lib.format.write_array(buf, a, allow_pickle=False)
                 z.writestr(f"{ARRAY_DIR}{key}.npy", buf.getvalue())
 
-    return atomic_write(path, write)
+    return atomic_write_path(path, write)
 
 
 def read_array_zip(path: str | Path, documents: Iterable[str]

@@ -76,15 +76,9 @@ def encode_shard(data: EpisodeArrays, episodes: range) -> bytes:
 
 
 def _write_bytes(path: Path, blob: bytes) -> None:
-    from ..common.checkpoint import atomic_write
+    from ...files import atomic_write_bytes
 
-    def write(tmp: str) -> None:
-        with open(tmp, "wb") as f:
-            f.write(blob)
-        # mkstemp makes the file 0600; a data set is meant to be read by others too
-        os.chmod(tmp, 0o644)
-
-    atomic_write(path, write)
+    atomic_write_bytes(path, blob)  # 0644 like any new file: a data set is read by others too
 
 
 def write_shard(path: str | Path, data: EpisodeArrays, episodes: range) -> dict[str, Any]:

@@ -41,9 +41,9 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
+from ...files import atomic_write_json
 from ..common.array_zip import read_array_zip, write_array_zip
 from ..common.callbacks import EpochCallback, EpochStats
-from ..common.checkpoint import atomic_write_json
 from ..common.dataset import Transitions
 from ..common.determinism import (
     deterministic_torch,
