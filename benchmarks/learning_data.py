@@ -62,7 +62,7 @@ def main() -> None:
 
     from reactdsl.compiler import compile_task
     from reactdsl.env import ActionSet, TaskEnv
-    from reactdsl.learn.data import GenerationConfig, generate, run_episode
+    from reactdsl.learn.data import GenerationConfig, data_episode, generate
     from reactdsl.learn.data.executors import ray_available
 
     t_start = time.perf_counter()
@@ -75,7 +75,7 @@ def main() -> None:
 
     env = TaskEnv(compiled, actions=actions, starts="any")
     t0 = time.perf_counter()
-    transitions = sum(len(run_episode(env, i, config)) for i in range(config.episodes))
+    transitions = sum(len(data_episode(env, i, config)) for i in range(config.episodes))
     in_process_s = time.perf_counter() - t0
     out: dict = {
         "benchmark": "learning_data",

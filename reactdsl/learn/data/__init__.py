@@ -9,7 +9,7 @@ data set as ``Transitions`` does.
 """
 
 from .config import GenerationConfig
-from .episodes import EpisodeArrays, action_schedule, episode_streams, run_episode
+from .episodes import EpisodeArrays, action_schedule, data_episode, episode_streams
 from .generate import DatasetInfo, generate
 from .shards import load_arrays, load_dataset, read_metadata, read_shard
 
@@ -18,11 +18,11 @@ __all__ = [
     "EpisodeArrays",
     "GenerationConfig",
     "action_schedule",
+    "data_episode",
     "episode_streams",
     "generate",
     "load_arrays",
     "load_dataset",
     "read_metadata",
     "read_shard",
-    "run_episode",
 ]

@@ -117,7 +117,7 @@ def action_schedule(rng: np.random.Generator, n_actions: int, repeat: tuple[int,
     return out
 
 
-def run_episode(env: TaskEnv, index: int, config: GenerationConfig) -> EpisodeArrays:
+def data_episode(env: TaskEnv, index: int, config: GenerationConfig) -> EpisodeArrays:
     """Episode ``index`` of the data set ``config`` in ``env`` (``starts="any"``)."""
     if env.starts != "any":
         raise ValueError("data episodes start in any mode: build the env with starts='any'")

@@ -51,7 +51,7 @@ from typing import Any, NamedTuple
 from ...compiler import compile_task
 from ...env import ActionSet, TaskEnv
 from .config import GenerationConfig
-from .episodes import EpisodeArrays, run_episode
+from .episodes import EpisodeArrays, data_episode
 
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 """Environment variables set to 1 in the workers."""
@@ -103,7 +103,7 @@ class ShardWorker:
             on_episode: Callable[[EpisodeDone], None] | None = None) -> EpisodeArrays:
         parts = []
         for i in self.config.shard_episodes(shard):
-            part = run_episode(self.env, i, self.config)
+            part = data_episode(self.env, i, self.config)
             parts.append(part)
             if on_episode is not None:
                 on_episode(EpisodeDone(shard, i, len(part)))

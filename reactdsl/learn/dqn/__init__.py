@@ -1,6 +1,6 @@
 """Dueling double DQN on Stable-Baselines3, trained offline (cf. ``stable_baselines3.dqn``)."""
 
-from .double_dqn import DoubleDQN, StepResult, double_q_target
+from .double_dqn import DoubleDQN, GradientStep, double_q_target
 from .network import (
     DuelingDQNPolicy,
     DuelingHead,
@@ -24,11 +24,11 @@ __all__ = [
     "DuelingDQNPolicy",
     "DuelingHead",
     "DuelingQNetwork",
+    "GradientStep",
     "OfflineConfig",
     "OfflineResult",
     "ResidualBlock",
     "ResidualDuelingNet",
-    "StepResult",
     "double_q_target",
     "dueling_aggregate",
     "load_checkpoint",

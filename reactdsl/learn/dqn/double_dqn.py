@@ -48,7 +48,7 @@ def double_q_target(
     return rewards + (1 - dones) * discounts * next_q
 
 
-class StepResult(NamedTuple):
+class GradientStep(NamedTuple):
     """One gradient step: the batch's Huber loss and mean Q_online(s, a) (before the step)."""
 
     loss: float
@@ -73,7 +73,7 @@ class DoubleDQN(DQN):
             discounts,
         )
 
-    def train_on_batch(self, replay_data: ReplayBufferSamples) -> StepResult:
+    def train_on_batch(self, replay_data: ReplayBufferSamples) -> GradientStep:
         """One gradient step on ``replay_data``: Huber(Q_online(s, a), y), clip, optimizer step.
 
         Does not touch ``_n_updates``, the learning rate or the logger (callers do, as SB3's
@@ -90,7 +90,7 @@ class DoubleDQN(DQN):
         # Clip gradient norm, as SB3
         torch.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
         self.policy.optimizer.step()
-        return StepResult(loss.item(), current_q_values.detach().mean().item())
+        return GradientStep(loss.item(), current_q_values.detach().mean().item())
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """SB3's ``DQN.train`` with the double-Q target (same logger keys)."""

@@ -12,8 +12,8 @@ from reactdsl.learn.data import (
     EpisodeArrays,
     GenerationConfig,
     action_schedule,
+    data_episode,
     episode_streams,
-    run_episode,
 )
 
 
@@ -95,7 +95,7 @@ def config(max_steps: int) -> GenerationConfig:
     (FakeEnv(goal_after=3, horizon=3), 7, 3, True),
 ])
 def test_episode_ends_and_dones(env, max_steps, length, done):
-    ep = run_episode(env, 2, config(max_steps))
+    ep = data_episode(env, 2, config(max_steps))
     assert len(ep) == length
     assert ep.dones.tolist() == [False] * (length - 1) + [done]
     assert np.all(ep.rewards == -1) and ep.rewards.dtype == np.float32
@@ -112,7 +112,7 @@ def test_episode_needs_any_mode_starts():
     env = FakeEnv()
     env.starts = "start"
     with pytest.raises(ValueError, match="starts='any'"):
-        run_episode(env, 0, config(3))
+        data_episode(env, 0, config(3))
 
 
 def test_episode_arrays_check_shapes_and_concatenate():
@@ -130,9 +130,9 @@ def test_episode_arrays_check_shapes_and_concatenate():
 def test_lever_episodes_are_reproducible_whatever_ran_before(lever):
     cfg = GenerationConfig(episodes=10, max_steps=3, repeat=(0, 2), seed=7)
     env = TaskEnv(lever.compiled, actions=lever.actions, starts="any")
-    in_a_row = [run_episode(env, i, cfg) for i in (0, 1, 2, 3, 1)]
+    in_a_row = [data_episode(env, i, cfg) for i in (0, 1, 2, 3, 1)]
     for i, got in zip((0, 1, 2, 3, 1), in_a_row, strict=True):
-        alone = run_episode(TaskEnv(lever.compiled, actions=lever.actions, starts="any"), i, cfg)
+        alone = data_episode(TaskEnv(lever.compiled, actions=lever.actions, starts="any"), i, cfg)
         for name in EpisodeArrays.FIELDS:
             assert np.array_equal(getattr(got, name), getattr(alone, name)), (i, name)
     first = in_a_row[0]
