@@ -4,7 +4,7 @@ The function is a 20-joint spatial chain (revolute joints about alternating z/y/
 unit-ish links) written directly in CasADi SX: ``chain(q[20], qd[20], t[1]) -> (f[12],
 J[12x20], fd[12], fdd0[12])`` where ``f`` is the end-effector position and rotation
 (column-major) plus a time-varying target offset, ``J = ∂f/∂q``, ``fd`` and ``fdd0`` the
-first and second time derivatives (DESIGN §3).
+first and second time derivatives (docs/architecture.md, "Derivatives").
 
 Per-call medians (µs, over ``N_CALLS`` calls, same inputs):
 

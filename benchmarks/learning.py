@@ -1,4 +1,5 @@
-"""The learning pipeline's speed on tasks/lever.yaml, as one JSON object (issue #5):
+"""The learning pipeline's speed on tasks/lever.yaml, as one JSON object (docs/results.md,
+"Learning pipeline speed"):
 
 - ``data``: transitions per second of offline data generation, 1 worker and all workers
   (``benchmarks/learning_data.py``, run as a subprocess);

@@ -1,4 +1,4 @@
-"""QP backends on a PR2-like controller QP, as JSON (DESIGN §7).
+"""QP backends on a PR2-like controller QP, as JSON (docs/results.md).
 
 The QP: 23 variables (21 accelerations + 2 slacks), ``H = diag(1e-3…, 1, 1)``, 6 equality
 rows, 20 inequality rows (one- and two-sided, some soft rows carrying ``−ε``), box bounds.

@@ -1,4 +1,4 @@
-"""The safety protocol of issue 4 as a measurement, printed as JSON.
+"""The safety protocol (docs/results.md, "Safety protocol") as a measurement, printed as JSON.
 
 Per task: ``states`` valid random states spread over all modes, each followed by ``switches``
 random controller switches at 1 Hz (``reactdsl.sim.safety.random_switching``); reported: the

@@ -1,4 +1,4 @@
-"""Acceptance of the valid-state sampler per mode, as JSON (issue #11).
+"""Acceptance of the valid-state sampler per mode, as JSON (docs/results.md).
 
 For each task and each mode: ``--states`` valid states drawn as ``StartSampler`` draws them
 (hull-checked collisions at the task's margin, limits, the mode's rows within tolerance),

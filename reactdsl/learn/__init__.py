@@ -1,4 +1,5 @@
-"""Learning the high-level switching policy (paper Sections IV-B, V-A; DESIGN §4).
+"""Learning the high-level switching policy (paper Sections IV-B, V-A; docs/architecture.md,
+"Learning").
 
 ``common/`` holds what is not specific to one algorithm (the transition data set, the
 spaces-only environment stub, checkpoints, determinism, logging, epoch callbacks), ``dqn/``

@@ -15,7 +15,8 @@ def cache_root(tmp_path, monkeypatch):
 
 
 def controller_function(name: str = "m3", nq: int = 3) -> ca.Function:
-    """``(q, qd, t) -> (f, J, fd, fdd0)`` of a small time-varying constraint (DESIGN §3)."""
+    """``(q, qd, t) -> (f, J, fd, fdd0)`` of a small time-varying constraint (docs/architecture.md,
+    "Derivatives")."""
     q, qd, t = ca.SX.sym("q", nq), ca.SX.sym("qd", nq), ca.SX.sym("t")
     f = ca.vertcat(ca.sin(q[0]) * ca.cos(t) - q[1] ** 2, q[1] * q[2] + t ** 2, ca.exp(q[0] * t))
     z, zd = ca.vertcat(q, t), ca.vertcat(qd, 1)

@@ -1,6 +1,7 @@
 """Controller.step reproduces the recorded q̈ of the reference runs (``data/``).
 
-The reference was recorded with the controller before its speed-up (issue #4, item 7) by
+The reference was recorded with the controller before its speed-up (the per-(mode, target)
+plans of the QP) by
 ``data/make_controller_reference.py``; the states are rebuilt by integrating the recorded q̈
 (open loop), so every step sees the state the reference saw, and the controller's own memory
 (the previous q̈ of the midpoint rule, the drift observer, DAQP's working set) follows the

@@ -1,6 +1,7 @@
 """The QP layer: PIQP and DAQP against each other and against an independent KKT check.
 
-The random QPs are shaped like the controllers' (DESIGN §3): ``x = [q̈ (7…31), ε (0…4)]``,
+The random QPs are shaped like the controllers' (docs/dsl.md, `controller`):
+``x = [q̈ (7…31), ε (0…4)]``,
 ``H = diag(1e-3…, 1…)``, 0–12 equality rows, 0–40 inequality rows (one- or two-sided, soft
 rows carrying ``−ε``), box bounds on accelerations and ``ε ≥ 0``. Each is feasible by
 construction: every constraint holds at a random point ``x_f`` (some exactly, so that

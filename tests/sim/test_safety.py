@@ -1,4 +1,5 @@
-"""The paper's safety claim (issue 4): random controller switches from random valid states keep
+"""The paper's safety claim (docs/results.md, "Safety protocol"): random controller switches
+from random valid states keep
 the current mode's hard constraints and the collision margin.
 
 Protocol: valid random states of every mode (``StateSampler``, checked distance ≥ margin),

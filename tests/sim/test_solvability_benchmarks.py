@@ -1,5 +1,5 @@
 """Scripted controller sequences solve the benchmark tasks in simulation (solvability proofs,
-issue 4 item 6): each test runs mode-switch controllers (and, where needed, configuration
+docs/results.md): each test runs mode-switch controllers (and, where needed, configuration
 targets computed from the compiled constraint functions) from the nominal start and checks
 that the goal mode is reached, with no NaN, through the expected modes, within a time bound."""
 

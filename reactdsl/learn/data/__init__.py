@@ -1,6 +1,6 @@
-"""Offline data for the switching policy (paper §V-A; DESIGN §4): random episodes from valid
-random starts in every mode, made by parallel workers (local processes or Ray), stored as
-resumable ``.npz`` shards.
+"""Offline data for the switching policy (paper §V-A; docs/architecture.md, "Learning"):
+random episodes from valid random starts in every mode, made by parallel workers (local
+processes or Ray), stored as resumable ``.npz`` shards.
 
 ``config`` (``GenerationConfig``), ``episodes`` (one data episode), ``shards`` (files,
 metadata, resuming, ``load_dataset``), ``executors`` (local processes, Ray), ``generate`` (the

@@ -340,7 +340,7 @@ def _train(
             raise ValueError(f"{ckpt / STATE_FILE}: malformed checkpoint ({type(exc).__name__}"
                              f": {exc}); remove {ckpt} to train from scratch") from None
 
-    # SB3's train() path and _update_learning_rate() need a logger (DESIGN §7).
+    # SB3's train() path and _update_learning_rate() need a logger
     model.set_logger(make_logger(log_dir, tensorboard=tensorboard,
                                  suffix=f"_from_epoch{start}" if start else ""))
     tensors = data.to_torch(model.device)

@@ -2,9 +2,9 @@
 
 Greedy: a* = argmax_a Q(s, a).
 
-Rollout (DESIGN §4; on by default, ``learning.rollout``): for each of the k actions with the
-highest Q(s, ·), simulate from a copy of the current state that controller for ``steps``
-decisions (stopping in the goal set), and score it by the n-step return
+Rollout (on by default, ``learning.rollout``; docs/dsl.md, `learning`): for each of the k
+actions with the highest Q(s, ·), simulate from a copy of the current state that controller
+for ``steps`` decisions (stopping in the goal set), and score it by the n-step return
 
     G(a) = Σ_{i<n} γ^i r_i + γ^n max_a' Q(s_n, a')   (no bootstrap when s_n is in the goal set)
 

@@ -9,7 +9,8 @@ script checks bit for bit, and then calls ``Controller.step`` on each state in o
 loop: a step that differs cannot move the later states).
 
 The committed data were first recorded with the controller of commit e2a31b3, before the
-speed-up of issue #4 item 7, which matched them to ≤ 1e-11; they were re-recorded with commit
+speed-up (the per-(mode, target) plans of the QP), which matched them to ≤ 1e-11; they were
+re-recorded with commit
 e05bb93, whose results differ on purpose (braking capacities over the constrained motion,
 the braking barrier on hard inequality rows, the new fallback tiers), and again with 0122665
 (boxes rounded in the controller's model). Run it only to
