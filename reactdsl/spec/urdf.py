@@ -18,6 +18,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..errors import ReactdslError
+
 MOVABLE = ("revolute", "continuous", "prismatic")
 
 
@@ -54,7 +56,7 @@ class UrdfInfo:
         return roots[0] if roots else (self.links[0] if self.links else "")
 
 
-class UrdfError(Exception):
+class UrdfError(ReactdslError):
     """A URDF that cannot be found or read; the message says why and ``field`` names the
     task-file field at fault ('package' or 'path')."""
 

@@ -34,6 +34,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from reactdsl.errors import ReactdslError
 from reactdsl.world.pose_algebra import (
     IDENTITY,
     Pose,
@@ -62,7 +63,7 @@ _KINDS: dict[str, tuple[JointKind, bool]] = {  # shortname -> (kind, continuous)
 _NQ: dict[JointKind, int] = {"revolute": 1, "prismatic": 1, "planar": 3, "free": 6}
 
 
-class UnsupportedJointError(ValueError):
+class UnsupportedJointError(ReactdslError, ValueError):
     """A joint type this module cannot express in flat coordinates."""
 
 
