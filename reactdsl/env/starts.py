@@ -5,6 +5,8 @@ with the task's margin."""
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
 from ..compiler import CompiledTask
@@ -26,10 +28,26 @@ class StartSampler:
     def __init__(self, compiled: CompiledTask):
         self.compiled = compiled
         checker = all_pairs(compiled)
+        owner = compiled.world.geometry_owner
+        margin = compiled.task.collision.margin
+        # body pairs below the margin in the candidates of the mode being sampled: what a
+        # NoValidState names (the candidates reaching this met the constraints and limits)
+        self._tally: Counter[tuple[str, str]] = Counter()
+        self._feasible = 0
+        self._mode = -1
 
         def min_distance(q: np.ndarray, t: float, mode: int) -> float:
             d = checker.rows(q, np.zeros_like(q), t, mode)[0]
-            return float(d.min()) if len(d) else np.inf
+            if not len(d):
+                return np.inf
+            dmin = float(d.min())
+            if mode == self._mode:
+                self._feasible += 1
+                if dmin < margin:
+                    self._tally.update({tuple(sorted((owner.get(a, a), owner.get(b, b))))
+                                        for (a, b), dk in zip(checker.row_names(), d,
+                                                              strict=True) if dk < margin})
+            return dmin
 
         self.sampler = StateSampler(compiled, min_distance=min_distance, collisions=checker)
         self.n_modes = len(compiled.graph.modes)
@@ -38,11 +56,29 @@ class StartSampler:
     def sample(self, rng: np.random.Generator, mode: int | None = None) -> State:
         """One valid state with zero velocity at t = 0; ``mode`` None: the start mode."""
         m = self.compiled.graph.start if mode is None else int(mode)
-        got = self.sampler.sample(m, 1, seed=int(rng.integers(2**63)), max_tries=MAX_TRIES)
+        self._tally.clear()
+        self._feasible, self._mode = 0, m
+        try:
+            got = self.sampler.sample(m, 1, seed=int(rng.integers(2**63)), max_tries=MAX_TRIES)
+        finally:
+            self._mode = -1
         if not got.states:
             label = self.compiled.graph.modes[m].label
-            raise NoValidState(f"no valid state of mode {label!r} in {MAX_TRIES} tries")
+            raise NoValidState(f"no valid state of mode {label!r} in {MAX_TRIES} tries: "
+                               + self._why())
         return got.states[0]
+
+    def _why(self) -> str:
+        """The colliding pairs of the last failed ``sample``, most frequent first."""
+        if not self._feasible:
+            return ("no candidate met the mode's constraints and limits (a placement, grasp "
+                    "or loop that cannot hold)")
+        top = ", ".join(f"{a} x {b} ({n}/{self._feasible})"
+                        for (a, b), n in self._tally.most_common(3))
+        return (f"{self._feasible} candidates met the constraints and limits (a repaired one "
+                f"counts twice), and these pairs "
+                f"were below the {self.compiled.task.collision.margin} m margin most often: "
+                f"{top}; 'reactdsl check' reports every mode")
 
     def sample_any(self, rng: np.random.Generator) -> State:
         """A valid state of a uniformly random mode among those with valid states.

@@ -30,3 +30,21 @@ def test_no_mode_with_states_is_a_clear_error(lever) -> None:
     starts._probed = dict.fromkeys(range(starts.n_modes), False)
     with pytest.raises(NoValidState, match="no mode has a valid state"):
         starts.sample_any(np.random.default_rng(0))
+
+
+def test_no_valid_start_names_the_colliding_pair(tmp_path, monkeypatch) -> None:
+    """The box of tests/fixtures/good/check_problems.yaml starts inside a post: the error
+    says which pair collides instead of only how many tries failed."""
+    from pathlib import Path
+
+    import reactdsl.api as rd
+    from reactdsl.env import starts
+
+    monkeypatch.setattr(starts, "MAX_TRIES", 100)  # every try fails the same way
+    fixture = Path(__file__).resolve().parents[1] / "fixtures" / "good" / "check_problems.yaml"
+    c = rd.compile(fixture, tmp_path / "build")
+    with pytest.raises(NoValidState) as info:
+        StartSampler(c).sample(np.random.default_rng(0))
+    msg = str(info.value)
+    assert msg.startswith("no valid state of mode 'box=on_table' in 100 tries: ")
+    assert "most often: box x post (" in msg and "'reactdsl check'" in msg
