@@ -25,7 +25,7 @@ from .codegen import Library, build_library
 from .codegen.names import task_folder_name
 from .files import atomic_write_text
 from .graph.checks import CompileError, check_graph, check_loops, check_selectors
-from .graph.collision_pairs import CollisionPlan, plan
+from .graph.collision_pairs import CollisionPlan, collision_plan
 from .graph.consistency import check_modes
 from .graph.derivatives import derivative_function, stack_expr
 from .graph.export import graph_json
@@ -135,7 +135,7 @@ def compile_task(path: str | Path, out_dir: str | Path | None = None, *,
         check_selectors(sw, graph)
         check_loops(sw, lib)
         check_modes(sw, graph, lib)
-        collisions = plan(world)
+        collisions = collision_plan(world)
         mark("constraints")
     except CompileError as exc:
         raise exc.locate(task) from None

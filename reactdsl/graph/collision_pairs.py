@@ -79,7 +79,7 @@ class CollisionPlan:
         return sorted(self.base - drop)
 
 
-def plan(world: World) -> CollisionPlan:
+def collision_plan(world: World) -> CollisionPlan:
     """The mode-independent part of the collision pairs."""
     bodies: dict[str, str] = {}
     robots = {r.name for r in world.task.robots}

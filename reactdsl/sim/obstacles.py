@@ -17,7 +17,7 @@ import pinocchio as pin
 from ..control.collision import CollisionRows
 from ..control.controller import Controller
 from ..errors import ReactdslError
-from ..graph.collision_pairs import plan
+from ..graph.collision_pairs import collision_plan
 from ..graph.modes import ModeGraph
 from ..spec.obstacle import Obstacle
 from ..world.assemble import World, _shape, _static_pose
@@ -64,7 +64,7 @@ def with_obstacle(world: World, obstacle: Obstacle) -> World:
 def collision_rows(world: World, graph: ModeGraph, *, link_shapes: str = "capsule"
                    ) -> CollisionRows:
     spec = world.task.collision
-    return CollisionRows(world, plan(world), graph, spec.margin, spec.activation_distance,
+    return CollisionRows(world, collision_plan(world), graph, spec.margin, spec.activation_distance,
                          link_shapes=link_shapes)
 
 

@@ -112,7 +112,3 @@ class PoseFields(Strict):
         pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
         yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
         return (roll, pitch, yaw)
-
-
-class Pose(PoseFields):
-    """A standalone pose: ``{xyz: [...], rpy: [...]}`` or ``{xyz: [...], quat: [...]}``."""

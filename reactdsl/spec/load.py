@@ -116,7 +116,7 @@ def _short(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def describe(value: Any) -> str:
+def describe_value(value: Any) -> str:
     """How a loaded YAML value reads in a message."""
     if value is None:
         return "null"
@@ -149,7 +149,7 @@ def _expected(err: dict) -> str | None:
 
 def _type_message(expected: list[str], value: Any) -> str:
     joiner = ", or " if any(" or " in e for e in expected) else " or "
-    msg = f"expected {joiner.join(expected)}, got {describe(value)}"
+    msg = f"expected {joiner.join(expected)}, got {describe_value(value)}"
     if isinstance(value, str) and value:
         choices = [c.strip().strip("'") for e in expected if e.startswith("'")
                    for c in e.replace(" or ", ",").split(",")]
@@ -195,10 +195,10 @@ def _message(err: dict, path: PathT, at_key: bool) -> str:
         return f"expected {bound} {n} {items}, got {got}"
     if kind in BOUNDS:
         words, key = BOUNDS[kind]
-        return f"must be {words} {ctx.get(key)}, got {describe(value)}"
+        return f"must be {words} {ctx.get(key)}, got {describe_value(value)}"
     if kind == "finite_number":
-        return f"must be a finite number, got {describe(value)}"
-    return f"{msg[0].lower()}{msg[1:]} (got {describe(value)})"
+        return f"must be a finite number, got {describe_value(value)}"
+    return f"{msg[0].lower()}{msg[1:]} (got {describe_value(value)})"
 
 
 def _keep_best_union_branches(errors: list[tuple[dict, PathT, bool, Any]]
@@ -230,7 +230,7 @@ def _schema_problems(exc: ValidationError, located: Located, filename: str) -> l
     if any(e[0]["type"] in ("model_type", "dict_type") and not e[1] for e in errors):
         return [Problem(filename, *located.position(()), "",
                         "a task file must be a YAML mapping with at least 'name', 'robots', "
-                        f"'start' and 'goal' (got {describe(located.data)})")]
+                        f"'start' and 'goal' (got {describe_value(located.data)})")]
 
     # path -> (at_key, messages, expected types, the wrong value)
     merged: dict[PathT, tuple[bool, list[str], list[str], list[Any]]] = {}

@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 from reactdsl.control.collision import BOX_ROUNDING, CollisionRows
-from reactdsl.graph.collision_pairs import plan
+from reactdsl.graph.collision_pairs import collision_plan
 from reactdsl.graph.modes import expand
 from reactdsl.spec import load_task, load_text
 from reactdsl.world.assemble import assemble
@@ -23,7 +23,7 @@ def _build(text: str | None = None, name: str = "lever"):
                                                                             TASKS)
     world = assemble(task, TASKS)
     graph = expand(task)
-    return world, plan(world), graph
+    return world, collision_plan(world), graph
 
 
 @pytest.fixture(scope="module")

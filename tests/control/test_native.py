@@ -14,7 +14,7 @@ from reactdsl.control.barrier import BrakingBarrier
 from reactdsl.control.collision import CollisionRows
 from reactdsl.control.limits import AccelerationBounds
 from reactdsl.control.pin_views import NORMAL, POINT1, POINT2, D, DistanceResults, JointPlacements
-from reactdsl.graph.collision_pairs import plan
+from reactdsl.graph.collision_pairs import collision_plan
 from reactdsl.graph.modes import expand
 from reactdsl.spec import load_task
 from reactdsl.world.assemble import assemble
@@ -28,7 +28,7 @@ pytestmark = pytest.mark.skipif(native.library() is None, reason="no C kernels h
 def scene(request):
     task = load_task(TASKS / f"{request.param}.yaml")
     world = assemble(task, TASKS)
-    return task, world, plan(world), expand(task)
+    return task, world, collision_plan(world), expand(task)
 
 
 def _states(world, rng: np.random.Generator, n: int):

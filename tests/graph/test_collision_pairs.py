@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from reactdsl.graph.collision_pairs import plan
+from reactdsl.graph.collision_pairs import collision_plan
 
 
 def _pairs(b, states: dict[str, str]) -> set[tuple[str, str]]:
@@ -10,7 +10,7 @@ def _pairs(b, states: dict[str, str]) -> set[tuple[str, str]]:
         st = m.state(obj)
         return st == s if isinstance(st, str) else s in st
     mode = next(m for m in b.graph.modes if all(has(m, o, s) for o, s in states.items()))
-    return set(plan(b.world).pairs(b.world, mode))
+    return set(collision_plan(b.world).pairs(b.world, mode))
 
 
 def test_support_and_free_grippers_may_touch_placed_objects(built) -> None:
@@ -24,7 +24,7 @@ def test_support_and_free_grippers_may_touch_placed_objects(built) -> None:
 
 def test_busy_gripper_is_checked_against_other_objects(built) -> None:
     b = built("pr2")
-    cplan = plan(b.world)
+    cplan = collision_plan(b.world)
     door = next(g for g in b.task.grasps if g.object == "door")
     other = next(g for g in b.task.grasps if g.object != "door" and g.gripper == door.gripper)
     hand = cplan.touching(b.world, door)
@@ -49,7 +49,7 @@ def test_a_named_part_as_support_keeps_the_rest_of_the_obstacle_checked() -> Non
     def pairs(text: str) -> dict[str, set[tuple[str, str]]]:
         task = load_text(text, "t.yaml", path.parent)
         world = assemble(task, path.parent)
-        cplan = plan(world)
+        cplan = collision_plan(world)
         return {m.label: set(cplan.pairs(world, m)) for m in expand(task).modes}
 
     text = path.read_text()

@@ -9,7 +9,7 @@ from reactdsl.control.collision import CollisionRows
 from reactdsl.control.controller import Controller
 from reactdsl.control.targets import ModeTarget
 from reactdsl.graph.checks import nominal_start
-from reactdsl.graph.collision_pairs import plan
+from reactdsl.graph.collision_pairs import collision_plan
 from reactdsl.sim.obstacles import ObstacleError, parse_obstacle, with_obstacle
 from reactdsl.sim.simulator import Simulator
 from reactdsl.sim.state import State
@@ -31,7 +31,7 @@ def _tool(c, q) -> np.ndarray:
 
 
 def _obstacle_distance(world, c, sim_states) -> float:
-    checker = CollisionRows(world, plan(world), c.graph, c.task.collision.margin, 1e9,
+    checker = CollisionRows(world, collision_plan(world), c.graph, c.task.collision.margin, 1e9,
                             link_shapes="hull")
     worst = np.inf
     for s in sim_states:

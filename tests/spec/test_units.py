@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from reactdsl.spec import SpecError
-from reactdsl.spec.common import Pose
+from reactdsl.spec.common import PoseFields
 from reactdsl.spec.errors import did_you_mean, dotted
 from reactdsl.spec.yaml_loader import load_yaml
 
@@ -24,7 +24,7 @@ def _quat_from_rpy(r: float, p: float, y: float) -> list[float]:
 
 @given(st.floats(-3.0, 3.0), st.floats(-1.5, 1.5), st.floats(-3.0, 3.0))
 def test_quaternion_round_trips_to_rpy(r: float, p: float, y: float) -> None:
-    pose = Pose(quat=_quat_from_rpy(r, p, y))
+    pose = PoseFields(quat=_quat_from_rpy(r, p, y))
     assert pose.rotation_rpy() == pytest.approx((r, p, y), abs=1e-6)
 
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ...control.collision import CollisionRows
-from ...graph.collision_pairs import plan
+from ...graph.collision_pairs import collision_plan
 from ...sim.safety import violation
 
 if TYPE_CHECKING:
@@ -26,7 +26,8 @@ def true_shape_checker(env: TaskEnv) -> CollisionRows:
     """Distances of every pair the modes check in ``env.world``, on the true shapes."""
     w = env.world
     spec = env.compiled.task.collision
-    return CollisionRows(w, plan(w), env.compiled.graph, spec.margin, 1e9, link_shapes="hull")
+    return CollisionRows(w, collision_plan(w), env.compiled.graph, spec.margin, 1e9,
+                         link_shapes="hull")
 
 
 class Measure:
