@@ -179,17 +179,18 @@ def run(
     out.print("modes: " + " -> ".join(res.modes), markup=False, soft_wrap=True)
     out.print("actions: " + ", ".join(pol.actions.label(a) for a in res.actions), markup=False,
               soft_wrap=True)
+    stall = None
     if not res.success and res.actions:
         from .sim.stall import episode_stall
 
         a = res.actions[-1]
         stall = episode_stall(compiled, env.state, pol.actions.target(a), pol.actions.label(a),
                               res.trajectory.t, res.trajectory.qd)
-        if stall is not None:  # name what holds the controller (docs/dsl.md, Errors)
+        if stall is not None:  # docs/dsl.md, "When a controller stalls"
             out.print(stall.describe(), markup=False, soft_wrap=True)
     out.print(f"trajectory: {traj_path}   picture: {plot_path}", markup=False)
     pictures = _run_pictures(compiled, pol, res, file, html, html_meshes,
-                             traj_path.with_name(traj_path.stem))
+                             traj_path.with_name(traj_path.stem), stall)
     out.print("  ".join(f"{k}: {v}" for k, v in pictures.items()), markup=False,
               soft_wrap=True)
     if not res.success:
@@ -197,15 +198,18 @@ def run(
 
 
 def _run_pictures(compiled, pol, res, file: Path, html: Path | None, meshes: Meshes,
-                  stem: Path) -> dict[str, Path]:
+                  stem: Path, stall=None) -> dict[str, Path]:
     """Timeline and mode-path pictures (beside the replay, else beside the trajectory) and
-    the replay page when asked for."""
+    the replay page when asked for; a stall is an event of the record from its start."""
     from .viz.modegraph import render
     from .viz.replay import write_replay
-    from .viz.run_record import RunRecord
+    from .viz.run_record import Event, RunRecord
     from .viz.timeline import plot_timeline
 
     rec = RunRecord.from_episode(compiled, pol.actions, res)
+    if stall is not None:
+        rec.events.append(Event(stall.since if stall.since is not None else stall.t, "stall",
+                                stall.describe()))
     base = html.with_name(html.stem) if html is not None else stem
     done: dict[str, Path] = {}
     done["timeline"] = plot_timeline(Path(f"{base}-timeline.png"), rec,

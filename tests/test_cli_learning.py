@@ -138,9 +138,11 @@ def test_run_names_the_pair_that_blocks_a_stalled_controller(tmp_path: Path) -> 
                     m.advantage.bias[grasp] = 1.0
     pol.save(path)
     res = runner.invoke(app, ["run", task, "--policy", str(path), "--no-rollout",
-                              "-t", str(tmp_path / "t.npz")])
+                              "-t", str(tmp_path / "t.npz"), "--html", str(tmp_path / "r.html")])
     assert res.exit_code == 1, res.output
     assert "goal NOT reached" in res.output
     line = next(s for s in res.output.splitlines() if s.startswith("stalled since"))
     assert "controller to lever=arm_hand-lever_grip at rest" in line
     assert "blocked by collision arm/" in line and " x wall at 0.020" in line, line
+    page = (tmp_path / "r.html").read_text()  # the replay's timeline marks the stall
+    assert '"kind":"stall"' in page and "blocked by collision arm/" in page
