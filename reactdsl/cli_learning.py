@@ -304,6 +304,10 @@ def evaluate(
                   f"{s['back_and_forth_per_episode']:.2f}")
     table.add_row("braked / clipped controller steps",
                   f"{s['braked_steps']} / {s['clipped_steps']}")
+    if s.get("stalled_trials"):  # failures at rest: what held them (evaluation JSON: all)
+        top = s["stalled_by"][0] if s["stalled_by"] else None
+        held = f", most often {top['blocker']} ({top['trials']})" if top else ""
+        table.add_row("stalled failures", f"{s['stalled_trials']}{held}")
     table.add_row("wall time (s)", f"{s['wall_s']:.0f} on {s['workers']} worker(s)")
     out.print(table)
     out.print(f"report: {path}", markup=False)

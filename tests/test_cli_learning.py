@@ -146,3 +146,14 @@ def test_run_names_the_pair_that_blocks_a_stalled_controller(tmp_path: Path) -> 
     assert "blocked by collision arm/" in line and " x wall at 0.020" in line, line
     page = (tmp_path / "r.html").read_text()  # the replay's timeline marks the stall
     assert '"kind":"stall"' in page and "blocked by collision arm/" in page
+    report = tmp_path / "e.json"
+    res = runner.invoke(app, ["evaluate", task, "--policy", str(path), "--trials", "1",
+                              "--workers", "1", "--no-rollout", "-o", str(report)])
+    assert res.exit_code == 0, res.output
+    assert "stalled failures" in res.output and "x wall" in res.output
+    ev = json.loads(report.read_text())
+    assert ev["summary"]["stalled_trials"] == 1
+    assert ev["summary"]["stalled_by"][0]["blocker"].endswith(" x wall")
+    stall = ev["trials"][0]["stall"]
+    assert stall["target"] == "to lever=arm_hand-lever_grip" and stall["unmet"]
+    assert any(b["kind"] == "collision" for b in stall["blockers"])

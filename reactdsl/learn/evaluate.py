@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from multiprocessing import get_context
@@ -59,8 +60,18 @@ class Evaluation:
             "braked_steps": int(sum(r.braked for r in self.trials)),
             "clipped_steps": int(sum(r.clipped for r in self.trials)),
             "min_distance_m": float(min((r.min_distance for r in self.trials), default=np.inf)),
+            **self._stalls(),
             "wall_s": self.wall_s, "workers": self.workers, **self.extra,
         }
+
+    def _stalls(self) -> dict[str, Any]:
+        """Failed trials that ended with the controller at rest, and the bodies, limits and
+        rows that held them, most frequent first (each counted once per trial)."""
+        stalls = [r.extra["stall"] for r in self.trials if r.extra and "stall" in r.extra]
+        held = Counter(k for s in stalls
+                       for k in {f"{b['kind']} {b['name']}" for b in s["blockers"]})
+        return {"stalled_trials": len(stalls),
+                "stalled_by": [{"blocker": k, "trials": n} for k, n in held.most_common(5)]}
 
     def to_json(self) -> dict[str, Any]:
         return {"summary": self.summary(), "trials": [r.to_json() for r in self.trials]}
@@ -106,10 +117,26 @@ def _trial(args: tuple) -> EpisodeResult:
     env = _WORKER["env"]
     start = env.sampler.sample(np.random.default_rng([seed, i]))
     if not rest:
-        return run_episode(env, _WORKER["decider"], start=start)
-    from .disturb.trial import disturbed_trial
+        res = run_episode(env, _WORKER["decider"], start=start)
+    else:
+        from .disturb.trial import disturbed_trial
 
-    return disturbed_trial(env, _WORKER["decider"], start, seed, i, rest[0])
+        res = disturbed_trial(env, _WORKER["decider"], start, seed, i, rest[0])
+    return _with_stall(env, res)
+
+
+def _with_stall(env, res: EpisodeResult) -> EpisodeResult:
+    """A failed trial that ended at rest short of its last controller's target gets what held
+    it (``sim.stall``) under ``extra["stall"]``."""
+    if res.success or not res.actions:
+        return res
+    from ..sim.stall import episode_stall
+
+    a = res.actions[-1]
+    stall = episode_stall(env.compiled, env.state, env.actions.target(a), env.actions.label(a))
+    if stall is not None:
+        res.extra = {**(res.extra or {}), "stall": stall.to_json()}
+    return res
 
 
 def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: int = 0,
