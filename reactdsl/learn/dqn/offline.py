@@ -41,9 +41,9 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
+from ...files import atomic_write_json
 from ..common.array_zip import read_array_zip, write_array_zip
 from ..common.callbacks import EpochCallback, EpochStats
-from ..common.checkpoint import atomic_write_json
 from ..common.dataset import Transitions
 from ..common.determinism import (
     deterministic_torch,
@@ -340,7 +340,7 @@ def _train(
             raise ValueError(f"{ckpt / STATE_FILE}: malformed checkpoint ({type(exc).__name__}"
                              f": {exc}); remove {ckpt} to train from scratch") from None
 
-    # SB3's train() path and _update_learning_rate() need a logger (DESIGN §7).
+    # SB3's train() path and _update_learning_rate() need a logger
     model.set_logger(make_logger(log_dir, tensorboard=tensorboard,
                                  suffix=f"_from_epoch{start}" if start else ""))
     tensors = data.to_torch(model.device)
