@@ -1,1 +1,1 @@
-"""Low-level controllers: the acceleration-resolved QPs of DESIGN §3 and their solvers."""
+"""Low-level controllers: the acceleration-resolved QPs (docs/architecture.md) and their solvers."""

@@ -1,4 +1,4 @@
-"""Velocity-aware collision barrier: what a collision row asks of d̈ (DESIGN §3, issue 4).
+"""Velocity-aware collision barrier: what a collision row asks of d̈ (docs/architecture.md).
 
 The critically damped row ``d̈ ≥ −(d − m)/τ² − 2ḋ/τ`` asks for a deceleration that grows
 linearly with the approach speed, while what the arm can deliver along the normal is

@@ -1,4 +1,4 @@
-"""Braking capacity over the constrained motion of a mode (issue 4, safety protocol).
+"""Braking capacity over the constrained motion of a mode (the safety protocol: docs/results.md).
 
 In mode σ the accelerations satisfy the equality rows ``A q̈ = b`` (grasps, closed chains,
 resting objects), so a row with gradient j (a collision row's J_d, a joint's unit vector e_i,

@@ -1,4 +1,4 @@
-"""Collision-avoidance rows of the acceleration-level QP (DESIGN §3, issue 4 item 2).
+"""Collision-avoidance rows of the acceleration-level QP (docs/architecture.md).
 
 For every geometry pair that a mode checks (``CollisionPlan.pairs``: bodies not in contact
 in that mode) and whose signed distance d (m) is below ``activation_distance``, with coal's
@@ -582,7 +582,7 @@ class _Kernels:
 
         self.modes: dict[int, tuple[native.Mode, int]] = {}   # by id of the _ModePairs
         for mp in modes:
-            st = native.Mode(
+            st = native.CMode(
                 P=len(mp.pair_ids), G=len(mp.geoms), S=len(mp.joints) + 1, nv=nv, ng=ng,
                 slot_joint=arr(np.array([0] + mp.joints), i32),
                 geo_slot=arr(mp.joint_slot, i32),
@@ -596,7 +596,7 @@ class _Kernels:
         self.vs, self.centers, self.vel = np.zeros((s_max, 12)), np.zeros((g_max, 3)), \
             np.zeros((g_max, 3))
         self.wr = np.zeros(g_max)
-        self.world = native.World(
+        self.world = native.CWorld(
             vs=native.address(self.vs), centers=native.address(self.centers),
             vel=native.address(self.vel), wr=native.address(self.wr),
             active=native.address(rows._active))

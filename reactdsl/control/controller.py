@@ -1,4 +1,4 @@
-"""The acceleration-resolved QP controllers k_σ' and k_q' (paper §IV-A, eq. 5/6; DESIGN §3).
+"""The acceleration-resolved QP controllers k_σ' and k_q' (paper §IV-A, eq. 5/6).
 
 Decision variable x = [q̈, ε] (ε: slacks of the soft target inequalities). With the current
 mode σ, Kp = 1/τ², Kd = 2/τ, per step:

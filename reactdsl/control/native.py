@@ -130,7 +130,7 @@ def _load(path: Path) -> ctypes.CDLL:
     return lib
 
 
-class Mode(ctypes.Structure):
+class CMode(ctypes.Structure):
     """``rd_mode``: the constant arrays of one mode's collision pairs."""
 
     _fields_ = [("P", _I), ("G", _I), ("S", _I), ("nv", _I), ("ng", _I),
@@ -140,7 +140,7 @@ class Mode(ctypes.Structure):
                 ("curv_b", _P), ("mask", _P)]
 
 
-class World(ctypes.Structure):
+class CWorld(ctypes.Structure):
     """``rd_world``: pinocchio's and coal's live arrays and the kernels' work buffers."""
 
     _fields_ = [("placements", _P), ("J", _P), ("dJ", _P), ("results", _P),

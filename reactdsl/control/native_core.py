@@ -52,7 +52,6 @@ from .targets import ConfigTarget, ModeTarget, Target
 CORE_FILES = ("kinematics.c", "mode_fn.c", "nullspace.c", "observer.c", "step.c",
               "closed_form.c", "simulate.c", "qp_daqp.c", "distance.cpp")
 """The core's own sources (beside ``native.KERNEL_FILES``, which it links too)."""
-FLAGS = native.FLAGS
 STATUS = ("solved", "braked", "relaxed", "clipped")
 
 _P, _I, _D = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
@@ -63,24 +62,24 @@ class NativeUnavailable(Exception):
 
 
 # ---- the C structures (csrc/core.h) --------------------------------------------------------
-class Fn(ctypes.Structure):
+class CFn(ctypes.Structure):
     _fields_ = [("fn", _P), ("arg", _P), ("res", _P), ("iw", _P), ("w", _P), ("mem", _I),
                 ("in_", _P * 3), ("nq", _I), ("n_out", _I), ("nz", _P * 7), ("idx", _P * 7),
                 ("nnz", _I * 7), ("dense", _P * 7)]
 
 
-class Sigma(ctypes.Structure):
+class CSigma(ctypes.Structure):
     _fields_ = [("fn", _I), ("nf", _I), ("ng", _I), ("eq", _P), ("n_eq", _I),
                 ("eq_rows", _P), ("n_in", _I), ("in_rows", _P), ("n_pin", _I),
                 ("pin_rows", _P), ("coll", _P), ("nm", _I), ("m_slot", _P), ("m_geo", _P)]
 
 
-class Plan(ctypes.Structure):
+class CPlan(ctypes.Structure):
     _fields_ = [("target", _I), ("config", _I), ("q_t", _P), ("n_teq", _I), ("t_eq", _P),
                 ("n_tin", _I), ("t_in", _P), ("switch_to", _I)]
 
 
-class Chain(ctypes.Structure):
+class CChain(ctypes.Structure):
     _fields_ = [("nj", _I), ("parent", _P), ("coord", _P), ("prismatic", _P), ("axis", _P),
                 ("placement", _P)]
 
@@ -91,23 +90,23 @@ _SETTINGS2 = ("gov_horizon gov_step obs_max_dt obs_max_corr obs_smooth brake_wei
               "equality_weight tol_p tol_v goal_tol").split()
 
 
-class Settings(ctypes.Structure):
+class CSettings(ctypes.Structure):
     _fields_ = ([("nq", _I)] + [(n, _D) for n in _SETTINGS] + [("refresh", _I)]
                 + [(n, _D) for n in _SETTINGS2] + [("fast", _I)])
 
 
-class Spec(ctypes.Structure):
-    _fields_ = [("s", Settings), ("n_modes", _I), ("fns", _P), ("modes", _P), ("goal", _P),
+class CSpec(ctypes.Structure):
+    _fields_ = [("s", CSettings), ("n_modes", _I), ("fns", _P), ("modes", _P), ("goal", _P),
                 ("goal_eq", _P), ("goal_rows", _I), ("neighbours", _P), ("box_table", _P),
                 ("accel", _P), ("accel_ns", _P), ("robot", _P), ("has_geometry", _I),
-                ("chain", Chain), ("ng", _I), ("npairs", _I), ("geo_joint", _P),
+                ("chain", CChain), ("ng", _I), ("npairs", _I), ("geo_joint", _P),
                 ("geo_place", _P), ("geo_local", _P), ("geo_center", _P), ("geo_frame", _P),
                 ("pair_a", _P), ("pair_b", _P), ("shape_kind", _P), ("shape_param", _P),
                 ("shape_swept", _P), ("max_rows", _I), ("max_pairs", _I), ("max_geoms", _I),
                 ("max_slots", _I)]
 
 
-class Events(ctypes.Structure):
+class CEvents(ctypes.Structure):
     _fields_ = [("steps", _I), ("braked", _I), ("relaxed", _I), ("clipped", _I),
                 ("switched", _I), ("reached", _I), ("qp_iterations", ctypes.c_longlong),
                 ("min_distance", _D), ("status", _I), ("hard_rows", _I), ("target_rows", _I),
@@ -146,7 +145,7 @@ def _build(fresh: bool = False) -> Path:
     warn = warning_flags()
     units = []
     for name in own:
-        flags = [*FLAGS, *warn, f"-I{csrc}", f"-I{daqp / 'include'}"]
+        flags = [*native.FLAGS, *warn, f"-I{csrc}", f"-I{daqp / 'include'}"]
         if name.endswith(".cpp"):
             flags += ["-isystem", str(inc), "-isystem", str(eigen)]
         units.append(Unit(csrc / name, tuple(flags)))
@@ -270,7 +269,7 @@ class NativeCore:
         self._core = lib.rd_core_new(ctypes.byref(self._spec))
         if not self._core:
             raise NativeUnavailable("rd_core_new failed (a shape coal cannot build)")
-        self._events = Events()
+        self._events = CEvents()
         self._mode = ctypes.c_int(0)
         self._t = ctypes.c_double(0.0)
         self._qdd = np.zeros(controller.nq)
@@ -283,11 +282,11 @@ class NativeCore:
         self._keep.append(a)
         return a.ctypes.data if a.size else 0
 
-    def _fn(self, f) -> Fn:
+    def _fn(self, f) -> CFn:
         if not all(s.is_dense for s in f.sparsity_in) or f.n_in != 3 or f.n_out > 7:
             raise NativeUnavailable(f"function {f.c_name}: unexpected inputs or outputs")
         self._keep.append(f)
-        out = Fn(fn=ctypes.cast(f._fn, _P).value, arg=ctypes.addressof(f._arg),
+        out = CFn(fn=ctypes.cast(f._fn, _P).value, arg=ctypes.addressof(f._arg),
                  res=ctypes.addressof(f._res), iw=ctypes.addressof(f._iw),
                  w=ctypes.addressof(f._w), mem=f._mem, nq=self.controller.nq, n_out=f.n_out)
         for i in range(3):
@@ -299,13 +298,13 @@ class NativeCore:
             out.idx[j] = 0 if s.is_dense else self._arr(s.flat_index, np.int64)
         return out
 
-    def _make_spec(self, ctl) -> Spec:
+    def _make_spec(self, ctl) -> CSpec:
         compiled, n = ctl.compiled, ctl.nq
         graph = compiled.graph
         nm = len(graph.modes)
-        fns = (Fn * nm)(*[self._fn(f) for f in ctl.hard.fns])
+        fns = (CFn * nm)(*[self._fn(f) for f in ctl.hard.fns])
         self._keep.append(fns)
-        sigmas = (Sigma * nm)()
+        sigmas = (CSigma * nm)()
         self._keep.append(sigmas)
         coll = ctl.collisions
         if coll is not None and coll._kernels is None:
@@ -340,7 +339,7 @@ class NativeCore:
             raise NativeUnavailable("limit kernels unavailable")
         box = b._cache[("table", ctl.tau)][0]
         tol = compiled.task.controller.tolerance
-        s = Settings(nq=n, tau=ctl.tau, kp=ctl.kp, kd=ctl.kd, dt=ctl.dt, w_acc=ctl.w_acc,
+        s = CSettings(nq=n, tau=ctl.tau, kp=ctl.kp, kd=ctl.kd, dt=ctl.dt, w_acc=ctl.w_acc,
                      w_slack=ctl.w_slack, w_zero=ctl.w_zero, margin=ctl.barrier.margin,
                      zone=ctl.barrier.zone, tau_c=ctl.barrier.tau,
                      activation=coll.activation_distance if coll else 0.0,
@@ -353,7 +352,7 @@ class NativeCore:
                      brake_weight=BRAKE_SLACK_WEIGHT, equality_weight=EQUALITY_WEIGHT,
                      tol_p=tol.position, tol_v=tol.velocity, goal_tol=tol.position,
                      fast=1)
-        spec = Spec(s=s, n_modes=nm, fns=ctypes.addressof(fns), modes=ctypes.addressof(sigmas),
+        spec = CSpec(s=s, n_modes=nm, fns=ctypes.addressof(fns), modes=ctypes.addressof(sigmas),
                     neighbours=self._arr(neighbours, np.uint8), box_table=self._arr(box),
                     accel=self._arr(b.accel), accel_ns=self._arr(ctl.null_space.accel),
                     robot=self._arr(ctl.target_block.robot_float), max_rows=max_rows)
@@ -363,7 +362,7 @@ class NativeCore:
                for c in lib.goal_region]
         goal_eq = np.concatenate(eqs) if eqs else np.zeros(0, bool)
         if len(goal_eq):
-            goal = Fn * 1
+            goal = CFn * 1
             g = goal(self._fn(compiled.library["goal_region"]))
             self._keep.append(g)
             spec.goal = ctypes.addressof(g)
@@ -374,7 +373,7 @@ class NativeCore:
             self._geometry(spec, coll)
         return spec
 
-    def _geometry(self, spec: Spec, coll) -> None:
+    def _geometry(self, spec: CSpec, coll) -> None:
         model = coll.model
         nj = model.njoints
         parent = np.array(model.parents, dtype=np.int32)
@@ -395,7 +394,7 @@ class NativeCore:
                 raise NativeUnavailable(f"joint {model.names[j]}: {name} is not supported")
             coord[j] = jm.idx_q
             place[j] = _se3(model.jointPlacements[j])
-        spec.chain = Chain(nj=nj, parent=self._arr(parent, np.int32),
+        spec.chain = CChain(nj=nj, parent=self._arr(parent, np.int32),
                            coord=self._arr(coord, np.int32),
                            prismatic=self._arr(prismatic, np.int32), axis=self._arr(axis),
                            placement=self._arr(place))
@@ -432,7 +431,7 @@ class NativeCore:
         self._alive()
         self.lib.rd_core_reset(self._core)
 
-    def plan(self, mode: int, target: Target) -> tuple[Plan, tuple]:
+    def plan(self, mode: int, target: Target) -> tuple[CPlan, tuple]:
         """The ``rd_plan`` of (σ, target) and the arrays it points into (cached per mode and
         target object; the entry keeps the target, so its id stays its own)."""
         key = (mode, id(target))
@@ -445,14 +444,14 @@ class NativeCore:
         self._plans[key] = (target, plan, keep)
         return plan, keep
 
-    def _make_plan(self, mode: int, target: Target) -> tuple[Plan, tuple]:
+    def _make_plan(self, mode: int, target: Target) -> tuple[CPlan, tuple]:
         p = self.controller.plan(mode, target)
         q_t = np.ascontiguousarray(target.q, dtype=float) if isinstance(target, ConfigTarget) \
             else np.zeros(0)
         t_eq = np.ascontiguousarray(p.t_eq, dtype=np.int32)
         t_in = np.ascontiguousarray(p.t_ineq, dtype=np.int32)
         switch = target.mode if isinstance(target, ModeTarget) else -1
-        plan = Plan(target=-1 if p.target is None else p.target, config=int(p.config),
+        plan = CPlan(target=-1 if p.target is None else p.target, config=int(p.config),
                     q_t=q_t.ctypes.data if q_t.size else 0,
                     n_teq=len(t_eq) if p.target is not None else 0,
                     t_eq=t_eq.ctypes.data if t_eq.size else 0, n_tin=p.k,
@@ -478,7 +477,7 @@ class NativeCore:
         return f
 
     def simulate(self, state, target: Target, steps: int, *, check_goal: bool = False,
-                 record: np.ndarray | None = None) -> Events:
+                 record: np.ndarray | None = None) -> CEvents:
         """Up to ``steps`` controller steps of ``target`` from ``state`` (a ``sim.State``,
         updated in place); stops at a mode switch or (``check_goal``) the goal."""
         self._alive()
@@ -504,7 +503,7 @@ class NativeCore:
         return ev
 
     def step(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
-             ) -> tuple[np.ndarray, Events]:
+             ) -> tuple[np.ndarray, CEvents]:
         """One controller step without integration: (q̈, events of the step)."""
         self._alive()
         plan, _keep = self.plan(mode, target)

@@ -1,4 +1,4 @@
-"""The QP layer of the low-level controllers (DESIGN §3, §7).
+"""The QP layer of the low-level controllers (docs/architecture.md).
 
     minimize ½ xᵀHx + gᵀx   s.t.  A x = b,  l ≤ C x ≤ u,  lb ≤ x ≤ ub
 

@@ -7,7 +7,7 @@ A :class:`QP` is
                 l ≤ C x ≤ u                  (mi inequality rows, one- or two-sided)
                 lb ≤ x ≤ ub                  (box bounds on single variables)
 
-with ``H`` (n×n) symmetric positive semidefinite. For the controllers of DESIGN §3,
+with ``H`` (n×n) symmetric positive semidefinite. For the controllers (docs/architecture.md),
 ``x = [q̈, ε]``: accelerations followed by the slacks of the soft target rows, ``H`` diagonal
 (1e-3 on accelerations, 1.0 on slacks), single-joint acceleration limits as box bounds and
 ``ε ≥ 0`` as the slacks' lower bound.
