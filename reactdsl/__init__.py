@@ -1,4 +1,38 @@
 """reactdsl: task-specification DSL and compiler for reactive manipulation."""
+
+
+def _quiet_interrupt_at_startup() -> None:
+    """For the command line only (the ``reactdsl`` console script, ``python -m reactdsl``):
+    Ctrl-C while modules load (about a second) exits with one line and code 130 instead of an
+    import traceback; ``cli.main`` puts Python's handler back once it can catch
+    ``KeyboardInterrupt`` itself.
+
+    Runs first in the package (only modules the interpreter has already loaded are used), so
+    the part of start-up it cannot cover is Python's own: the interpreter and ``site`` with
+    the environment's ``.pth`` files, before any reactdsl code runs."""
+    import os
+    import signal
+    import sys
+
+    argv = getattr(sys, "orig_argv", None) or sys.argv
+    script = os.path.basename(sys.argv[0]) if sys.argv else ""
+    as_module = any(a == "-m" and b in ("reactdsl", "reactdsl.cli")
+                    for a, b in zip(argv, argv[1:], strict=False))
+    if script != "reactdsl" and not (as_module and sys.argv[:1] == ["-m"]):
+        return
+
+    def stop(_signum, _frame):
+        os.write(2, b"interrupted\n")
+        os._exit(130)
+
+    try:
+        signal.signal(signal.SIGINT, stop)
+    except ValueError:  # not the main thread: an embedding program owns the signals
+        pass
+
+
+_quiet_interrupt_at_startup()
+
 __version__ = "0.1.0"
 
 ENV_ID = "reactdsl/Task-v0"
@@ -15,23 +49,4 @@ def _register_env() -> None:
         gymnasium.register(ENV_ID, entry_point="reactdsl.env.task_env:TaskEnv")
 
 
-def _quiet_interrupt_at_startup() -> None:
-    """For the ``reactdsl`` console script only: Ctrl-C while modules load (about a second)
-    exits with one line and code 130 instead of an import traceback; ``cli.main`` puts
-    Python's handler back once it can catch ``KeyboardInterrupt`` itself."""
-    import os
-    import signal
-    import sys
-    import threading
-
-    def stop(_signum, _frame):
-        os.write(2, b"interrupted\n")
-        os._exit(130)
-
-    if (os.path.basename(sys.argv[0] if sys.argv else "") == "reactdsl"
-            and threading.current_thread() is threading.main_thread()):
-        signal.signal(signal.SIGINT, stop)
-
-
-_quiet_interrupt_at_startup()
 _register_env()

@@ -35,6 +35,8 @@ out = Console(highlight=False, soft_wrap=True)
 err = Console(stderr=True, highlight=False, soft_wrap=True)
 
 EXIT_INVALID = 2
+EXIT_INTERRUPTED = 130
+"""Ctrl-C: 128 + SIGINT, as shells report a process killed by it."""
 
 
 def _version(value: bool) -> None:
@@ -259,32 +261,48 @@ def main() -> None:
     """Console entry point: no traceback reaches the user for bad input or an interrupt.
 
     Ctrl-C (SIGINT) anywhere, start-up included (``reactdsl/__init__`` installs a quiet
-    handler for the console script until this point), ends with one line and exit code 130."""
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    handler for the console script until this point), ends with one line ``interrupted`` on
+    stderr and exit code 130. What is out of reach: the interpreter's own start-up before
+    ``reactdsl/__init__`` runs (``site`` and the environment's ``.pth`` files, a few tens of
+    ms), where Python itself reports the interrupt."""
+    rc: object = 0
     try:
-        rc = app(standalone_mode=False)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        try:
+            rc = app(standalone_mode=False)
+        except ClickException as exc:
+            exc.show()
+            rc = exc.exit_code
+        # the work is done: a Ctrl-C while the interpreter shuts down must not kill it silently
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     except (KeyboardInterrupt, typer.Abort):
         _interrupted()
-    except ClickException as exc:
-        exc.show()
-        sys.exit(exc.exit_code)
-    # the work is done: a Ctrl-C while the interpreter shuts down must not kill it silently
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if rc == EXIT_INTERRUPTED:
+        # typer turns a KeyboardInterrupt inside a command into a silent Exit(130); no command
+        # of reactdsl exits 130 on its own, so this is an interrupt that printed nothing yet
+        _interrupted()
     sys.exit(rc if isinstance(rc, int) else 0)
 
 
 def _interrupted() -> None:
+    """One line on stderr, exit code 130; a second Ctrl-C meanwhile changes nothing."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread (an embedding caller): nothing to ignore there
+        pass
     try:
         sys.stderr.flush()
-    except BaseException:  # noqa: BLE001 - a second Ctrl-C, a closed stream
+    except BaseException:  # noqa: BLE001 - a closed stream
         pass
     try:
         # straight to the descriptor: a console caught mid-write may print nothing
         os.write(2, b"interrupted\n")
     except OSError:
         pass
-    sys.exit(130)
+    sys.exit(EXIT_INTERRUPTED)
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # python -m reactdsl.cli: run the package's module, not a copy
+    from reactdsl.cli import main as _main  # the commands registered themselves on that one
+
+    _main()

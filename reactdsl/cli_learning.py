@@ -140,18 +140,21 @@ def run(
     """Run the policy for one episode: success, time, mode sequence, trajectory file, and
     pictures of the run (timeline: mode, controller, Q-values, minimum distance; the mode
     graph with the path taken)."""
+    from .learn.policy import Decider, Policy, RolloutConfig
+
+    with _user_errors(file):
+        pol = Policy.load(policy)  # a bad policy file fails before the compile
+    # the simulator, the episode and the pictures load only for a policy that can run
     import numpy as np
 
     from .compiler import compile_task
     from .env.task_env import TaskEnv
     from .learn.disturb import Measure
     from .learn.episode import run_episode
-    from .learn.policy import Decider, Policy, RolloutConfig
     from .learn.start_file import load_start
     from .viz.trajectory import plot_episode
 
     with _user_errors(file):
-        pol = Policy.load(policy)  # a bad policy file fails before the compile
         compiled = compile_task(file)
         pol.check_task(compiled)
         env = TaskEnv(compiled, actions=pol.actions)
@@ -256,18 +259,20 @@ def evaluate(
     if policy is None:
         err.print("error: give --policy FILE (or --planner)", markup=False)
         raise typer.Exit(EXIT_INVALID)
-    from .compiler import compile_task
-    from .learn.evaluate import TrialOptions
-    from .learn.evaluate import evaluate as run_evaluate
     from .learn.policy import Policy, RolloutConfig
 
+    with _user_errors(file):
+        Policy.load(policy)  # a bad policy file fails before the compile and the workers
     if disturb:
         _evaluate_disturbed(file, policy, trials, seed, rollout, workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,
                             html_failures)
         return
+    from .compiler import compile_task
+    from .learn.evaluate import TrialOptions
+    from .learn.evaluate import evaluate as run_evaluate
+
     with _user_errors(file):
-        Policy.load(policy)  # a bad policy file fails before the compile
         compiled = compile_task(file)
         cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout)
         opts = None if html_failures is None else \

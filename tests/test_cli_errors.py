@@ -111,24 +111,77 @@ def _exe() -> list[str]:
     return [str(exe)]
 
 
-@pytest.mark.parametrize("delay", [0.3, 0.45, 0.6, 0.8, 1.0])
-def test_sigint_during_start_up_is_one_line(delay: float, tmp_path: Path) -> None:
-    """From reactdsl's first import on (the interpreter's own site import, the first ~0.15 s
-    here, is before any reactdsl code and out of its reach). Known gap, not covered here: a
-    signal landing ~1.1-1.3 s in (as validate finishes, quiet machine) has exited 130 with
-    no line (issue 14's note)."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen([*_exe(), "validate", str(ROOT / "tasks" / "lever.yaml")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
-    time.sleep(delay)
+VALIDATE = ["validate", str(ROOT / "tasks" / "lever.yaml")]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+@pytest.fixture(scope="module")
+def validate_s() -> float:
+    """Wall time of an uninterrupted ``reactdsl validate`` here and now (the shorter of two):
+    the interrupt points below are fractions of it, so a loaded machine moves them along."""
+    times = []
+    for _ in range(2):
+        t0 = time.perf_counter()
+        r = subprocess.run([*_exe(), *VALIDATE], capture_output=True, env=ENV, timeout=120)
+        times.append(time.perf_counter() - t0)
+        assert r.returncode == 0, r.stderr
+    return min(times)
+
+
+@pytest.mark.parametrize("fraction", [0.1, 0.2, 0.35, 0.5, 0.65, 0.8, 0.9, 0.97, 1.05, 1.3])
+def test_sigint_during_start_up_is_one_line(fraction: float, validate_s: float) -> None:
+    """A Ctrl-C anywhere in ``reactdsl validate`` (start-up, reading the file, printing, the
+    interpreter's shutdown): one line ``interrupted`` and exit code 130, or, after the work,
+    exit code 0 with the work's output. Out of reach: Python's own start-up before
+    ``reactdsl/__init__`` runs (``site`` and the environment's ``.pth`` files, ~10-40 ms on
+    this machine), where Python prints its own ``KeyboardInterrupt``; the smallest fraction
+    stays clear of it."""
+    proc = subprocess.Popen([*_exe(), *VALIDATE], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=ENV, text=True)
+    time.sleep(fraction * validate_s)
     proc.send_signal(signal.SIGINT)
     out, errs = proc.communicate(timeout=60)
     assert "Traceback" not in errs, errs
-    if out.strip().endswith(": ok") and not errs.strip():
-        # the command had finished (a quiet machine is done before the later delays): the
-        # signal met the interpreter's shutdown, after the work, with nothing to report
-        assert proc.returncode in (0, 130, -signal.SIGINT), proc.returncode
+    if proc.returncode == 0:
+        assert out.strip().endswith(": ok") and not errs.strip(), (out, errs)
         return
-    assert proc.returncode in (0, 130), (proc.returncode, errs)
-    if proc.returncode == 130:
-        assert errs.strip().splitlines()[-1] == "interrupted"
+    assert proc.returncode == 130, (proc.returncode, out, errs)
+    assert errs.strip().splitlines()[-1:] == ["interrupted"], (out, errs)
+
+
+SIGINT_INSIDE = """
+import os, signal, sys
+import reactdsl.cli as cli
+real = cli.load_task
+def load_task(path):  # a real Ctrl-C arrives while the task file is being read
+    os.kill(os.getpid(), signal.SIGINT)
+    return real(path)
+cli.load_task = load_task
+sys.argv = ["reactdsl", *sys.argv[1:]]
+cli.main()
+"""
+
+
+def test_sigint_inside_a_command_is_one_line() -> None:
+    """The gap the timed test above hit only by chance (~1 in 15 points near the end of the
+    work): typer turns a ``KeyboardInterrupt`` inside a command into a silent ``Exit(130)``;
+    it used to exit 130 with no output at all."""
+    r = subprocess.run([sys.executable, "-c", SIGINT_INSIDE, *VALIDATE], capture_output=True,
+                       text=True, env=ENV, timeout=120)
+    assert "Traceback" not in r.stderr, r.stderr
+    assert (r.returncode, r.stdout, r.stderr) == (130, "", "interrupted\n")
+
+
+@pytest.mark.parametrize("how", ["module", "cli-module"])
+def test_python_dash_m(how: str) -> None:
+    """``python -m reactdsl`` runs the command line (there was no ``__main__``), and ``python
+    -m reactdsl.cli`` knows every command (it used to register them on a copy of the module:
+    'No such command run')."""
+    mod = {"module": "reactdsl", "cli-module": "reactdsl.cli"}[how]
+    r = subprocess.run([sys.executable, "-m", mod, *VALIDATE], capture_output=True, text=True,
+                       env=ENV, timeout=120)
+    assert (r.returncode, r.stderr) == (0, ""), r.stderr
+    assert r.stdout.strip().endswith("lever.yaml: ok")
+    r = subprocess.run([sys.executable, "-m", mod, "run", "--help"], capture_output=True,
+                       text=True, env=ENV, timeout=120)
+    assert r.returncode == 0 and "--policy" in r.stdout, r.stdout + r.stderr
