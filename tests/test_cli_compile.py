@@ -54,3 +54,31 @@ def test_graph_draws_pr2_modes(tmp_path: Path) -> None:
     res = runner.invoke(app, ["graph", str(ROOT / "tasks" / "pr2.yaml"), "-o",
                               str(tmp_path / "g.pdf")])
     assert res.exit_code == 2 and "use one of .dot, .png, .svg" in res.output
+
+
+def test_the_tests_run_outside_the_repository() -> None:
+    """tests/conftest.py: a command's default outputs never land in the working tree."""
+    assert not Path.cwd().resolve().is_relative_to(ROOT.resolve()), Path.cwd()
+
+
+def test_compile_into_the_current_folder(tmp_path: Path, monkeypatch) -> None:
+    """``-o .`` and ``-o ''`` (typer reads both as the current folder) in a folder of one's
+    own files: exit 2 with a suggestion, nothing written (a fuzz run once filled the
+    repository's root this way); in an empty folder they are a build folder like any other."""
+    lever = str(ROOT / "tasks" / "lever.yaml")
+    project = tmp_path / "project"
+    project.mkdir()
+    (project / "README.md").write_text("mine\n")
+    monkeypatch.chdir(project)
+    for out in (".", ""):
+        res = runner.invoke(app, ["compile", lever, "-o", out])
+        assert res.exit_code == 2, res.output
+        assert "is not a reactdsl build folder" in res.output and "'README.md'" in res.output
+        assert "name a new or empty folder, for example 'lever'" in res.output
+        assert sorted(p.name for p in project.iterdir()) == ["README.md"]
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    monkeypatch.chdir(empty)
+    res = runner.invoke(app, ["compile", lever, "-o", "."])
+    assert res.exit_code == 0, res.output
+    assert {"graph.json", "manifest.json", "lever.c"} <= {p.name for p in empty.iterdir()}

@@ -96,11 +96,58 @@ def build_library(
 
     dest = Path(out_dir) if out_dir is not None else (
         Path(cache_root) if cache_root is not None else default_cache_root()) / key
+    if out_dir is not None:
+        check_build_folder(dest, name)
     lock = dest / ".lock" if out_dir is not None else dest.parent / f".lock-{key[:24]}"
     with build_lock(lock, say):
         clean_stale(dest if out_dir is not None else dest.parent)
         return _open_or_build(functions, name, key, key_parts, dest, out_dir is not None,
                               compiler, named, source, timings, say)
+
+
+def _own_entry(entry: str, stem: str) -> bool:
+    """Whether ``entry`` is a name a build of library ``stem`` writes into its folder: the
+    lock, temporary and moved-aside folders, the manifest (and its temporary file), the C
+    source, the library (its name carries the key) and the compiler's ``graph.json``."""
+    return (entry in (".lock", "manifest.json", "graph.json", f"{stem}.c")
+            or entry.startswith((".tmp-", ".trash-", ".manifest.json."))
+            or (entry.startswith(f"{stem}-") and entry.endswith(".so")))
+
+
+def check_build_folder(folder: Path, name: str) -> None:
+    """Refuse (:class:`CodegenError`) an explicit output folder that is not a build folder.
+
+    A build folder is one that does not exist yet, is empty, holds a reactdsl manifest (a
+    finished build: what else is there, runs and reports written beside it, stays), or holds
+    only names a build of this library writes (a build killed before its manifest). Anything
+    else (``-o .`` in a project, a folder of one's own files) would be filled with build
+    files and have its ``graph.json``/``manifest.json`` overwritten, so it is refused."""
+    try:
+        entries = sorted(e.name for e in folder.iterdir())
+    except FileNotFoundError:
+        return
+    except NotADirectoryError:
+        raise CodegenError(f"output folder '{folder}' is a file; name a folder (it is "
+                           f"created if missing)") from None
+    except OSError:
+        return  # unreadable: creating or writing in it reports the reason
+    if not entries:
+        return
+    if "manifest.json" in entries:
+        try:
+            Manifest.read(folder)
+            return
+        except (OSError, ValueError, KeyError, TypeError):
+            pass  # a manifest.json that is not reactdsl's: someone else's folder
+    stem = sanitize_file_stem(name)
+    foreign = [e for e in entries if not _own_entry(e, stem) or e == "manifest.json"]
+    if not foreign:
+        return
+    shown = ", ".join(repr(e) for e in foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+    raise CodegenError(
+        f"output folder '{folder}' is not a reactdsl build folder: it holds {len(foreign)} "
+        f"other file(s) ({shown}) that the build would sit among or overwrite; name a new or "
+        f"empty folder, for example '{folder / stem}'")
 
 
 def _open_or_build(functions: Functions | Callable[[], Functions], name: str, key: str,

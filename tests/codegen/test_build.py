@@ -157,3 +157,33 @@ def test_concurrent_builders_do_not_corrupt(functions, cache_root) -> None:
         assert lib["mode 3"](np.ones(3), np.ones(3), 0.1)[0].shape == (3,)
     entries = [p for p in cache_root.iterdir() if not p.name.startswith(".")]
     assert len(entries) == 1 and not list(cache_root.glob(".tmp-*"))
+
+
+@pytest.mark.parametrize("foreign", ["README.md", "manifest.json", "notes/"])
+def test_explicit_output_folder_of_other_files_is_refused(functions, tmp_path, foreign) -> None:
+    """An existing folder that is not a build folder (``-o .`` in a project): refused, not
+    filled with build files, and nothing in it is touched (issue 14)."""
+    out = tmp_path / "project"
+    out.mkdir()
+    if foreign.endswith("/"):
+        (out / foreign).mkdir()
+    else:
+        (out / foreign).write_text('{"name": "a web app"}')  # not a reactdsl manifest
+    before = sorted(p.name for p in out.iterdir())
+    with pytest.raises(CodegenError, match=r"not a reactdsl build folder.*" + foreign.strip("/")
+                       + r".*name a new or empty folder"):
+        build_library(functions, name="m", out_dir=out, key_parts={"v": 1})
+    assert sorted(p.name for p in out.iterdir()) == before
+    if foreign == "manifest.json":
+        assert (out / foreign).read_text() == '{"name": "a web app"}'
+
+
+def test_explicit_output_folder_of_a_killed_build_is_used(functions, tmp_path) -> None:
+    """A folder holding only what a build of this library writes (a lock, a source, a
+    killed build's temporary folder) is a build folder."""
+    out = tmp_path / "out"
+    (out / ".tmp-0123456789ab-p999999-x").mkdir(parents=True)
+    (out / ".lock").write_text("")
+    (out / "m.c").write_text("/* an older build */")
+    lib = build_library(functions, name="m", out_dir=out, key_parts={"v": 1})
+    assert lib.folder == out.resolve() and not list(out.glob(".tmp-*"))
