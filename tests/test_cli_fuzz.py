@@ -5,9 +5,13 @@ random bytes, YAML 1.1-isms, surrogates, odd encodings), odd-but-valid files (CR
 flow style, names that need sanitising), bad paths and options for every command, bad policy
 files (truncated, bit-flipped, entries dropped or renamed, metadata of the wrong types, weights
 of the wrong dtype or shape, pickles) and bad start files. Commands run in-process through
-typer's ``CliRunner`` (a subprocess per input would take minutes); a few real subprocesses
-check the console script. Deterministic: ``REACTDSL_CLI_FUZZ=N`` multiplies the corpus by N
-and ``REACTDSL_CLI_FUZZ_SEED`` picks other inputs.
+typer's ``CliRunner`` with the click command built once (a subprocess per input would take
+minutes: ~0.7 s of imports each, 2-3 s for the learning commands; typer's runner rebuilds the
+command from every signature on each call, which was half of this module's time); a few real
+subprocesses check the console script and ``python -m reactdsl``. Every command runs in a
+temporary current folder (tests/conftest.py and ``chdir`` here), so default outputs never
+land in the repository. Deterministic: ``REACTDSL_CLI_FUZZ=N`` multiplies the corpus by N and
+``REACTDSL_CLI_FUZZ_SEED`` picks other inputs.
 """
 
 from __future__ import annotations
@@ -20,9 +24,12 @@ import subprocess
 import sys
 import zipfile
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 import pytest
+import typer.main
+import typer.testing
 import yaml
 from typer.testing import CliRunner
 
@@ -34,7 +41,19 @@ LEVER_TEXT = LEVER.read_text()
 LEVER_DATA = yaml.safe_load(LEVER_TEXT)
 SCALE = int(os.environ.get("REACTDSL_CLI_FUZZ", "1"))
 SEED = int(os.environ.get("REACTDSL_CLI_FUZZ_SEED", "14"))
-runner = CliRunner()
+COMMAND = typer.main.get_command(app)
+"""The click command the console script builds once per process (``app()`` in ``cli.main``)."""
+
+
+class _Runner(CliRunner):
+    """typer's ``CliRunner`` on :data:`COMMAND` instead of a command rebuilt per call."""
+
+    def invoke(self, app, args=None, **kw):  # noqa: ANN001, ANN201 - typer's signature
+        with mock.patch.object(typer.testing, "_get_command", lambda _app: COMMAND):
+            return super().invoke(app, args, **kw)
+
+
+runner = _Runner()
 COUNTS: dict[str, int] = {}
 DONE: set[str] = set()
 
@@ -181,7 +200,7 @@ def test_bad_paths_and_options(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) 
                  str(tmp_path / "bin.yaml"), "x" * 5000, str(tmp_path / "afile" / "below"),
                  "/proc/self/mem", "", "-", "~nobody/x.yaml", "\u00e9\u00e9.yaml"]
     task = str(LEVER)
-    outs = [str(tmp_path / "afile"), str(tmp_path / "afile" / "x"), "/proc/nope/x", "",
+    outs = [str(tmp_path / "afile"), str(tmp_path / "afile" / "x"), "/proc/nope/x", "", ".",
             "x" * 5000, str(tmp_path / "o.bmp"), str(tmp_path / "o")]
     cases: list[list[str]] = []
     for p in bad_paths:
@@ -216,17 +235,23 @@ def test_bad_paths_and_options(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) 
 
 # ---- policy files --------------------------------------------------------------------------
 @pytest.fixture(scope="module")
-def good_policy(tmp_path_factory) -> bytes:
+def compiled(tmp_path_factory):
+    """lever, compiled once for the module's loaders."""
+    from reactdsl.compiler import compile_task
+
+    return compile_task(LEVER, tmp_path_factory.mktemp("fuzz-build") / "lever")
+
+
+@pytest.fixture(scope="module")
+def good_policy(compiled, tmp_path_factory) -> bytes:
     from gymnasium import spaces
 
-    from reactdsl.compiler import compile_task
     from reactdsl.env import ActionSet, ObservationMap
     from reactdsl.learn.common.task_hash import task_hash
     from reactdsl.learn.dqn.offline import OfflineConfig, make_model
     from reactdsl.learn.policy import Policy
 
     folder = tmp_path_factory.mktemp("fuzz-policy")
-    compiled = compile_task(LEVER, folder / "build")
     acts = ActionSet.from_task(compiled, 0, 2)
     obs = ObservationMap(compiled, 60.0)
     model = make_model(OfflineConfig(epochs=1, width=8, blocks=1), obs.space,
@@ -317,21 +342,19 @@ def test_policy_files(good_policy: bytes, tmp_path: Path) -> None:
             Policy.load(path)
         except PolicyError:
             refused += 1
-            if k % 3 == 0:  # the commands say the same, before compiling anything
-                cmd = ("run", "evaluate", "convert-policy")[k % 9 // 3]
-                args = [cmd, str(LEVER), "--policy", str(path)] if cmd != "convert-policy" \
-                    else [cmd, str(path), "-o", str(tmp_path / "c.zip")]
-                _invoke(cmd, args)
+            # every command that reads a policy says the same, before compiling anything
+            cmd = ("run", "evaluate", "convert-policy")[refused % 3]
+            args = [cmd, str(LEVER), "--policy", str(path)] if cmd != "convert-policy" \
+                else [cmd, str(path), "-o", str(tmp_path / "c.zip")]
+            _invoke(cmd, args)
     assert refused > n // 2
     DONE.add("policy_files")
 
 
 # ---- start files ---------------------------------------------------------------------------
-def test_start_files(good_policy: bytes, tmp_path: Path) -> None:
-    from reactdsl.compiler import compile_task
+def test_start_files(compiled, tmp_path: Path) -> None:
     from reactdsl.learn.start_file import StartFileError, load_start
 
-    compiled = compile_task(LEVER, tmp_path / "build")
     rng = random.Random(SEED)
     names = [c.name for c in compiled.world.coordinates]
     n = 60 * SCALE
@@ -355,26 +378,33 @@ def test_start_files(good_policy: bytes, tmp_path: Path) -> None:
 
 # ---- real subprocesses ---------------------------------------------------------------------
 def test_console_script_on_a_few_inputs(tmp_path: Path) -> None:
+    """The real entry points: the console script (and ``python -m reactdsl``), exit codes
+    through ``cli.main`` rather than the runner."""
     exe = Path(sys.executable).with_name("reactdsl")
-    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "reactdsl.cli"]
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "reactdsl"]
     bad = _write(tmp_path, "bad.yaml", LEVER_TEXT.replace("velocity: 1.5", "velocity: 1:30"))
     crafted = ROOT / "tests" / "fixtures" / "policies" / "sb3-payload.zip"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    for args in (["validate", str(bad)], ["compile", str(bad), "-o", str(tmp_path / "b")],
-                 ["run", str(LEVER), "--policy", str(crafted)],
-                 ["evaluate", str(LEVER), "--policy", str(tmp_path), "--trials", "1"],
-                 ["schema", "--check", "-o", str(bad)]):
-        r = subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=120,
-                           env=env)
+    # ~0.7 s of start-up each (2-3 s for run, which loads torch): a handful, not a corpus
+    for prefix, args in ((cmd, ["validate", str(bad)]),
+                         (cmd, ["compile", str(LEVER), "-o", "."]),  # cwd holds bad.yaml
+                         (cmd, ["run", str(LEVER), "--policy", str(crafted)]),
+                         ([sys.executable, "-m", "reactdsl"], ["info", str(bad)])):
+        r = subprocess.run([*prefix, *args], capture_output=True, text=True, timeout=120,
+                           env=env, cwd=tmp_path)
         COUNTS["subprocess"] = COUNTS.get("subprocess", 0) + 1
         assert "Traceback" not in r.stderr + r.stdout, r.stderr
-        assert r.returncode in (1, 2) if args[0] == "schema" else r.returncode == 2, r.stderr
+        assert r.returncode == 2, (args, r.stderr)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]  # nothing written
     DONE.add("console_script_on_a_few_inputs")
 
 
 def test_corpus_size() -> None:
-    """Runs last in this module: the whole corpus held at least 1000 inputs."""
+    """Runs last in this module: at least 1000 inputs went through the commands (the policy
+    and start files' direct loader calls, ``policy`` and ``start``, not counted there)."""
     total = sum(COUNTS.values())
-    print(f"cli fuzz: {total} inputs {dict(sorted(COUNTS.items()))}")
+    direct = COUNTS.get("policy", 0) + COUNTS.get("start", 0)
+    print(f"cli fuzz: {total} inputs, {total - direct} through the commands "
+          f"{dict(sorted(COUNTS.items()))}")
     if len(DONE) == 5:  # the whole module ran (not a -k selection)
-        assert total >= 1000 * SCALE, COUNTS
+        assert total - direct >= 1000 * SCALE, COUNTS
