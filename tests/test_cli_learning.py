@@ -32,8 +32,13 @@ def test_train_writes_a_policy_and_resumes(trained: Path) -> None:
     again = runner.invoke(app, ["train", LEVER, "--quick", "--episodes", "4", "--epochs", "2",
                                 "--workers", "1", "-o", str(trained), "--no-tensorboard"])
     assert again.exit_code == 0, again.output
-    assert json.loads((trained / "train.json").read_text())["transitions"] == \
-        info["transitions"]
+    resumed = json.loads((trained / "train.json").read_text())
+    assert resumed["transitions"] == info["transitions"]
+    # the report of a resumed run covers the whole run, not the last one ("data in 0 s")
+    assert info["data_s"] > 0 and info["train_s"] > 0
+    assert resumed["train_s"] == info["train_s"]  # the checkpoint's epoch history
+    # data/meta.json sums every generation run's wall time; this one only found it complete
+    assert info["data_s"] <= resumed["data_s"] < info["data_s"] + 1.0
 
 
 def test_run_writes_trajectory_and_picture(trained: Path, tmp_path: Path) -> None:
