@@ -52,9 +52,11 @@ def test_lone_surrogate_description_compile(tmp_path: Path) -> None:
     assert not (tmp_path / "b").exists()
 
 
-def test_mesh_on_an_obstacle_is_refused_at_validation(tmp_path: Path) -> None:
+@pytest.mark.parametrize("where", ["obstacle", "object"])
+def test_mesh_on_an_object_or_obstacle_is_refused_at_validation(where: str, tmp_path: Path) -> None:
     (tmp_path / "wall.stl").write_text("solid wall\nendsolid wall\n")
-    text = LEVER_TEXT.replace("{box: [0.04, 0.6, 0.2]", "{mesh: {file: wall.stl}", 1)
+    box = {"obstacle": "{box: [0.04, 0.6, 0.2]", "object": "{box: [0.03, 0.03, 0.3]"}[where]
+    text = LEVER_TEXT.replace(box, "{mesh: {file: wall.stl}", 1)
     assert text != LEVER_TEXT
     path = _task(tmp_path, text)
     line = text[: text.index("mesh:")].count("\n") + 1

@@ -73,6 +73,22 @@ def test_bad_policy_file_is_exit_2(tmp_path: Path) -> None:
         assert "Traceback" not in res.output
 
 
+def test_policy_json_that_is_a_list_is_exit_2(tmp_path: Path) -> None:
+    """It used to end in an AttributeError traceback (issue 14)."""
+    import zipfile
+
+    bad = tmp_path / "p.zip"
+    with zipfile.ZipFile(bad, "w") as z:
+        z.writestr("policy.json", "[{\"format\": 2}]")
+    for cmd in (["run", LEVER, "--policy", str(bad)],
+                ["evaluate", LEVER, "--policy", str(bad), "--trials", "1"],
+                ["convert-policy", str(bad), "-o", str(tmp_path / "c.zip")]):
+        res = runner.invoke(app, cmd)
+        assert res.exit_code == 2, res.output
+        assert "Traceback" not in res.output and "AttributeError" not in res.output
+        assert "p.zip" in res.output
+
+
 def test_bad_start_file_is_exit_2(trained: Path, tmp_path: Path) -> None:
     start = tmp_path / "start.yaml"
     start.write_text("q: {arm/no_such_joint: 1.0}\n")
