@@ -51,6 +51,30 @@ def _user_errors(file: Path):
         raise typer.Exit(1) from None
 
 
+RUN_ENTRIES = ("data", "checkpoints", "logs", "policy.zip", "train.json")
+"""What ``train`` writes into its run folder (``learn.train``)."""
+
+
+def _run_folder(path: Path | None) -> None:
+    """Refuse (exit 2) a ``train -o`` folder that exists, holds files and none of a run's.
+
+    A run folder is missing, empty, or an earlier run's (``train`` resumes it); any other
+    folder (``-o .`` in a project) would get data, checkpoints and logs mixed into it."""
+    if path is None:
+        return
+    try:
+        entries = sorted(e.name for e in path.iterdir()) if path.is_dir() else []
+    except OSError:
+        return  # unreadable: creating or writing in it reports the reason
+    if not entries or any(e in RUN_ENTRIES for e in entries):
+        return
+    shown = ", ".join(repr(e) for e in entries[:3]) + (", ..." if len(entries) > 3 else "")
+    err.print(f"--output: '{path}' is not a run folder of 'reactdsl train': it holds "
+              f"{len(entries)} other file(s) ({shown}); name a new or empty folder, or an "
+              f"earlier run's to resume it", markup=False, soft_wrap=True)
+    raise typer.Exit(EXIT_INVALID)
+
+
 Task = Annotated[Path, typer.Argument(help="Task file (YAML).")]
 PolicyOpt = Annotated[Path, typer.Option("--policy", "-p", help="Policy file written by "
                                          "'reactdsl train' (policy.zip).")]
@@ -106,6 +130,7 @@ def train(
     chosen = PRESETS[name] if name else Preset()
     overrides = {k: v for k, v in (("episodes", episodes), ("epochs", epochs)) if v is not None}
     output_folder("--output", output)
+    _run_folder(output)
     with _user_errors(file):
         res = run_train(file, out_dir=output, seed=seed, workers=workers,
                         executor=executor.value, address=address, preset=chosen,

@@ -114,6 +114,25 @@ def test_invalid_task_is_exit_2(tmp_path: Path) -> None:
     assert not (tmp_path / "o").exists()
 
 
+def test_train_into_a_folder_of_other_files_is_exit_2(tmp_path: Path, monkeypatch) -> None:
+    """``train -o .`` in a project: refused before any work, nothing written; an earlier
+    run's folder and an empty one are run folders."""
+    from reactdsl.cli_learning import _run_folder
+
+    (tmp_path / "README.md").write_text("mine\n")
+    monkeypatch.chdir(tmp_path)
+    for out in (".", str(tmp_path)):
+        res = runner.invoke(app, ["train", LEVER, "--quick", "-o", out])
+        assert res.exit_code == 2, res.output
+        assert "is not a run folder of 'reactdsl train'" in res.output
+        assert "'README.md'" in res.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["README.md"]
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "earlier" / "data").mkdir(parents=True)
+    for ok in ("empty", "earlier", "missing"):
+        _run_folder(tmp_path / ok)  # no exit
+
+
 FIXTURES = ROOT / "tests" / "fixtures" / "policies"
 
 
