@@ -51,6 +51,30 @@ def _user_errors(file: Path):
         raise typer.Exit(1) from None
 
 
+RUN_ENTRIES = ("data", "checkpoints", "logs", "policy.zip", "train.json")
+"""What ``train`` writes into its run folder (``learn.train``)."""
+
+
+def _run_folder(path: Path | None) -> None:
+    """Refuse (exit 2) a ``train -o`` folder that exists, holds files and none of a run's.
+
+    A run folder is missing, empty, or an earlier run's (``train`` resumes it); any other
+    folder (``-o .`` in a project) would get data, checkpoints and logs mixed into it."""
+    if path is None:
+        return
+    try:
+        entries = sorted(e.name for e in path.iterdir()) if path.is_dir() else []
+    except OSError:
+        return  # unreadable: creating or writing in it reports the reason
+    if not entries or any(e in RUN_ENTRIES for e in entries):
+        return
+    shown = ", ".join(repr(e) for e in entries[:3]) + (", ..." if len(entries) > 3 else "")
+    err.print(f"--output: '{path}' is not a run folder of 'reactdsl train': it holds "
+              f"{len(entries)} other file(s) ({shown}); name a new or empty folder, or an "
+              f"earlier run's to resume it", markup=False, soft_wrap=True)
+    raise typer.Exit(EXIT_INVALID)
+
+
 Task = Annotated[Path, typer.Argument(help="Task file (YAML).")]
 PolicyOpt = Annotated[Path, typer.Option("--policy", "-p", help="Policy file written by "
                                          "'reactdsl train' (policy.zip).")]
@@ -106,6 +130,7 @@ def train(
     chosen = PRESETS[name] if name else Preset()
     overrides = {k: v for k, v in (("episodes", episodes), ("epochs", epochs)) if v is not None}
     output_folder("--output", output)
+    _run_folder(output)
     with _user_errors(file):
         res = run_train(file, out_dir=output, seed=seed, workers=workers,
                         executor=executor.value, address=address, preset=chosen,
@@ -140,18 +165,21 @@ def run(
     """Run the policy for one episode: success, time, mode sequence, trajectory file, and
     pictures of the run (timeline: mode, controller, Q-values, minimum distance; the mode
     graph with the path taken)."""
+    from .learn.policy import Decider, Policy, RolloutConfig
+
+    with _user_errors(file):
+        pol = Policy.load(policy)  # a bad policy file fails before the compile
+    # the simulator, the episode and the pictures load only for a policy that can run
     import numpy as np
 
     from .compiler import compile_task
     from .env.task_env import TaskEnv
     from .learn.disturb import Measure
     from .learn.episode import run_episode
-    from .learn.policy import Decider, Policy, RolloutConfig
     from .learn.start_file import load_start
     from .viz.trajectory import plot_episode
 
     with _user_errors(file):
-        pol = Policy.load(policy)  # a bad policy file fails before the compile
         compiled = compile_task(file)
         pol.check_task(compiled)
         env = TaskEnv(compiled, actions=pol.actions)
@@ -268,18 +296,20 @@ def evaluate(
     if policy is None:
         err.print("error: give --policy FILE (or --planner)", markup=False)
         raise typer.Exit(EXIT_INVALID)
-    from .compiler import compile_task
-    from .learn.evaluate import TrialOptions
-    from .learn.evaluate import evaluate as run_evaluate
     from .learn.policy import Policy, RolloutConfig
 
+    with _user_errors(file):
+        Policy.load(policy)  # a bad policy file fails before the compile and the workers
     if disturb:
         _evaluate_disturbed(file, policy, trials, seed, rollout, workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,
                             html_failures)
         return
+    from .compiler import compile_task
+    from .learn.evaluate import TrialOptions
+    from .learn.evaluate import evaluate as run_evaluate
+
     with _user_errors(file):
-        Policy.load(policy)  # a bad policy file fails before the compile
         compiled = compile_task(file)
         cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout)
         opts = None if html_failures is None else \

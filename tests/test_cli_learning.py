@@ -32,8 +32,13 @@ def test_train_writes_a_policy_and_resumes(trained: Path) -> None:
     again = runner.invoke(app, ["train", LEVER, "--quick", "--episodes", "4", "--epochs", "2",
                                 "--workers", "1", "-o", str(trained), "--no-tensorboard"])
     assert again.exit_code == 0, again.output
-    assert json.loads((trained / "train.json").read_text())["transitions"] == \
-        info["transitions"]
+    resumed = json.loads((trained / "train.json").read_text())
+    assert resumed["transitions"] == info["transitions"]
+    # the report of a resumed run covers the whole run, not the last one ("data in 0 s")
+    assert info["data_s"] > 0 and info["train_s"] > 0
+    assert resumed["train_s"] == info["train_s"]  # the checkpoint's epoch history
+    # data/meta.json sums every generation run's wall time; this one only found it complete
+    assert info["data_s"] <= resumed["data_s"] < info["data_s"] + 1.0
 
 
 def test_run_writes_trajectory_and_picture(trained: Path, tmp_path: Path) -> None:
@@ -68,6 +73,22 @@ def test_bad_policy_file_is_exit_2(tmp_path: Path) -> None:
         assert "Traceback" not in res.output
 
 
+def test_policy_json_that_is_a_list_is_exit_2(tmp_path: Path) -> None:
+    """It used to end in an AttributeError traceback (issue 14)."""
+    import zipfile
+
+    bad = tmp_path / "p.zip"
+    with zipfile.ZipFile(bad, "w") as z:
+        z.writestr("policy.json", "[{\"format\": 2}]")
+    for cmd in (["run", LEVER, "--policy", str(bad)],
+                ["evaluate", LEVER, "--policy", str(bad), "--trials", "1"],
+                ["convert-policy", str(bad), "-o", str(tmp_path / "c.zip")]):
+        res = runner.invoke(app, cmd)
+        assert res.exit_code == 2, res.output
+        assert "Traceback" not in res.output and "AttributeError" not in res.output
+        assert "p.zip" in res.output
+
+
 def test_bad_start_file_is_exit_2(trained: Path, tmp_path: Path) -> None:
     start = tmp_path / "start.yaml"
     start.write_text("q: {arm/no_such_joint: 1.0}\n")
@@ -91,6 +112,25 @@ def test_invalid_task_is_exit_2(tmp_path: Path) -> None:
     assert res.exit_code == 2
     assert "bad.yaml:" in res.output
     assert not (tmp_path / "o").exists()
+
+
+def test_train_into_a_folder_of_other_files_is_exit_2(tmp_path: Path, monkeypatch) -> None:
+    """``train -o .`` in a project: refused before any work, nothing written; an earlier
+    run's folder and an empty one are run folders."""
+    from reactdsl.cli_learning import _run_folder
+
+    (tmp_path / "README.md").write_text("mine\n")
+    monkeypatch.chdir(tmp_path)
+    for out in (".", str(tmp_path)):
+        res = runner.invoke(app, ["train", LEVER, "--quick", "-o", out])
+        assert res.exit_code == 2, res.output
+        assert "is not a run folder of 'reactdsl train'" in res.output
+        assert "'README.md'" in res.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["README.md"]
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "earlier" / "data").mkdir(parents=True)
+    for ok in ("empty", "earlier", "missing"):
+        _run_folder(tmp_path / ok)  # no exit
 
 
 FIXTURES = ROOT / "tests" / "fixtures" / "policies"
