@@ -9,12 +9,14 @@ escapes) and oversized files are rejected with a position.
 Plain scalars are read with the YAML 1.2 core schema (YAML 1.2.2 §10.3.2), not PyYAML's
 YAML 1.1 rules. Core schema: ``null``/``Null``/``NULL``/``~``/empty are null;
 ``true``/``True``/``TRUE`` and the three ``false`` spellings are booleans; ``[-+]?[0-9]+``
-is a decimal integer (leading zeros included: ``010`` is 10), ``0o[0-7]+`` octal and
-``0x[0-9a-fA-F]+`` hexadecimal integers;
+is a decimal integer (leading zeros included: ``010`` is 10);
 ``[-+]?(.[0-9]+|[0-9]+(.[0-9]*)?)([eE][-+]?[0-9]+)?``, ``.inf``,
 ``-.inf`` and ``.nan`` (each in three spellings) are floats; everything else is a string.
 So ``1:30`` (1.1: sexagesimal 90), ``yes``/``off`` (1.1: booleans), ``1_000`` and
-``2024-01-01`` (1.1: a date) are strings, and a number field holding one reports it.
+``2024-01-01`` (1.1: a date) are strings, and a number field holding one reports it. One
+deliberate departure from the core schema: ``0x10`` and ``0o17`` are strings too, not
+integers (no implicit hex or octal in a task file: a joint limit written ``0x10`` is more
+likely a typo than 16).
 """
 
 from __future__ import annotations
@@ -166,7 +168,7 @@ class _CoreLoader(yaml.SafeLoader):
 _CORE = {
     "null": r"null|Null|NULL|~|",
     "bool": r"true|True|TRUE|false|False|FALSE",
-    "int": r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+",
+    "int": r"[-+]?[0-9]+",
     "float": r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?"
              r"|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)",
 }
@@ -189,8 +191,6 @@ def _construct(node: yaml.ScalarNode) -> Any:
     if tag == "bool":
         return v.lower() == "true"
     if tag == "int":
-        if v.startswith(("0o", "0x")):
-            return int(v[2:], 8 if v[1] == "o" else 16)
         return int(v, 10)
     if tag == "float":
         low = v.lower()
