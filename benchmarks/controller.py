@@ -16,6 +16,8 @@ random targets, one per second, seeded) is simulated at the task's rate; every s
   CasADi virtual machine and numpy arguments instead of the compiled C (the naive
   implementation);
 - ``speedup_vs_python``, ``speedup_vs_naive``: their ratios to ``step_us``, same run;
+- ``step_cpu_us``, ``python_step_cpu_us``: the same medians in the process's CPU time (on a
+  shared machine wall time adds the waits for a core; CPU time is what the run used);
 - ``native_vs_python_max_abs``: max |q̈_native − q̈_Python| along the Python run's states
   (the core in ``exact_reference`` mode, stepping through them in order);
 - ``daqp_vs_piqp_max_abs``: on the states of the default run, max |q̈_DAQP − q̈_PIQP| with
@@ -72,9 +74,12 @@ class NaiveController(Controller):
         return tuple(np.asarray(x) for x in self._vm[mode].call([q, qd, t]))
 
 
-def episode(compiled, controller, seconds: float, seed: int, native: bool = False):
+def episode(compiled, controller, seconds: float, seed: int, native: bool = False,
+            cpu: list[float] | None = None):
     """(median µs per step, the states and targets met, events) of a random-switching run;
-    ``native``: one ``Simulator.advance`` call per decision (timed per decision)."""
+    ``native``: one ``Simulator.advance`` call per decision (timed per decision). ``cpu``
+    collects the process's CPU µs per step alongside (the machine may be shared: CPU time
+    is what the run itself used, wall time adds the waits for a core)."""
     rng = np.random.default_rng(seed)
     targets = [ModeTarget(k) for k in range(len(compiled.graph.modes))]
     targets += [ConfigTarget(q) for q in random_targets(compiled, 5, rng)]
@@ -85,18 +90,21 @@ def episode(compiled, controller, seconds: float, seed: int, native: bool = Fals
         raise SystemExit(f"native core unavailable: {controller.native_unavailable}")
     steps = round(1.0 / sim.dt)
     times, states = [], []
+    cpu = [] if cpu is None else cpu
     for _ in range(int(seconds)):
         target = targets[rng.integers(len(targets))]
         if native:
-            t0 = time.perf_counter_ns()
+            t0, c0 = time.perf_counter_ns(), time.process_time_ns()
             n = sim.advance(target, steps).steps
             times.append((time.perf_counter_ns() - t0) / max(n, 1))
+            cpu.append((time.process_time_ns() - c0) / max(n, 1) / 1e3)
             continue
         for _ in range(steps):
             states.append((sim.state.copy(), target))
-            t0 = time.perf_counter_ns()
+            t0, c0 = time.perf_counter_ns(), time.process_time_ns()
             sim.step(target)
             times.append(time.perf_counter_ns() - t0)
+            cpu.append((time.process_time_ns() - c0) / 1e3)
     return statistics.median(times) / 1e3, states, sim.events
 
 
@@ -123,10 +131,13 @@ def bench(name: str, seconds: float, out: Path, baseline: type | None = None,
     compiled = compile_task(ROOT / "tasks" / f"{name}.yaml", out / name)
     rate = compiled.task.controller.rate_hz
     runs, base_runs, py_runs = [], [], []
+    cpu_native: list[float] = []
+    cpu_python: list[float] = []
     for _ in range(repeat):
-        step_us, _, events = episode(compiled, Controller(compiled), seconds, 0, native=True)
+        step_us, _, events = episode(compiled, Controller(compiled), seconds, 0, native=True,
+                                     cpu=cpu_native)
         runs.append(step_us)
-        py_us, states, _ = episode(compiled, Controller(compiled), seconds, 0)
+        py_us, states, _ = episode(compiled, Controller(compiled), seconds, 0, cpu=cpu_python)
         py_runs.append(py_us)
         if baseline is not None:
             base_runs.append(episode(compiled, baseline(compiled), seconds, 0)[0])
@@ -159,6 +170,8 @@ def bench(name: str, seconds: float, out: Path, baseline: type | None = None,
         "speedup_vs_python": round(python_us / step_us, 2),
         "speedup_vs_naive": round(naive_us / step_us, 2),
         "native_vs_python_max_abs": native_diff,
+        "step_cpu_us": round(statistics.median(cpu_native), 1),
+        "python_step_cpu_us": round(statistics.median(cpu_python), 1),
         "step_us_runs": [round(x, 1) for x in runs],
         "python_step_us_runs": [round(x, 1) for x in py_runs],
         "daqp_vs_piqp_max_abs": worst,
@@ -182,7 +195,8 @@ def bench(name: str, seconds: float, out: Path, baseline: type | None = None,
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("tasks", nargs="*", default=["lever", "dual", "pr2", "delta"])
-    ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per run")
+    ap.add_argument("--seconds", type=float, default=60.0,
+                    help="simulated seconds per run (one random target per second)")
     ap.add_argument("--baseline", type=Path, default=None,
                     help="reactdsl/control folder of another checkout to time against")
     ap.add_argument("--repeat", type=int, default=1,

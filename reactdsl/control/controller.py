@@ -153,6 +153,8 @@ class Controller:
         """In the order they run: each may read what the earlier ones added."""
         self._native: NativeCore | None | bool = None   # False: unavailable here
         self.native_unavailable = ""
+        self.last_stack: Stack | None = None
+        """The blocks' QP of the last Python step (inspection: its row groups, box, cost)."""
 
     @property
     def collisions(self) -> CollisionRows | None:
@@ -216,8 +218,8 @@ class Controller:
 
     def stack(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
               ) -> Stack:
-        """The blocks' QP of a step at (q, q̇, t), not solved (for inspection: which rows,
-        which groups, the box)."""
+        """The blocks' QP of a step at (q, q̇, t), not solved. It advances what the blocks
+        carry from step to step (the drift observer's history), as a step would."""
         qm, qdm, tm = self.midpoint(q, qd, t)
         stack = Stack(mode, target, self.plans.get(mode, target), q, qd, t, qm, qdm, tm)
         for block in self.blocks:
@@ -226,7 +228,7 @@ class Controller:
 
     def _step(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
               ) -> StepResult:
-        stack = self.stack(mode, target, q, qd, t)
+        stack = self.last_stack = self.stack(mode, target, q, qd, t)
         sol = self.solver.solve(stack.qp())
         if sol.ok:
             qdd, status, backend = sol.x[:self.nq].copy(), "solved", sol.backend

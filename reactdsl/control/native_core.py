@@ -187,6 +187,8 @@ def _load(path: Path) -> ctypes.CDLL:
     lib.rd_core_step.restype = _I
     lib.rd_core_step.argtypes = [_P, _I, _P, _P, _P, _D, _P, _P, _P]
     lib.rd_core_last_qdd.restype, lib.rd_core_last_qdd.argtypes = None, [_P, _P]
+    lib.rd_core_last_qp.restype = _I
+    lib.rd_core_last_qp.argtypes = [_P, _P, _P, _P, _P, _P, _P]
     lib.rd_core_set_fast.restype = None
     lib.rd_core_set_fast.argtypes = [_P, _I]
     lib.rd_kinematics.restype = None
@@ -525,6 +527,24 @@ class NativeCore:
         leaves those pairs' cached GJK guesses older, so their later distances differ within
         GJK's tolerance) and the low-rank products with the projector (other rounding)."""
         self.lib.rd_core_set_fast(self._core, int(not on))
+
+    def last_qp(self) -> dict[str, np.ndarray] | None:
+        """The main QP of the last step as the core built it (``stack_qp``), in the
+        ``qp.problem.QP`` layout: H, g, A, b (equalities), C, u (inequalities), lb, ub on x;
+        None before the first step. For inspection and the tests that hold the blocks of
+        ``csrc/step.c`` to those of ``control/blocks``."""
+        self._alive()
+        dims = np.zeros(3, dtype=np.int32)
+        if self.lib.rd_core_last_qp(self._core, dims.ctypes.data, None, None, None, None,
+                                    None):
+            return None
+        n, me, mi = (int(x) for x in dims)
+        h, f = np.zeros((n, n)), np.zeros(n)
+        a, bl, bu = np.zeros((me + mi, n)), np.zeros(n + me + mi), np.zeros(n + me + mi)
+        self.lib.rd_core_last_qp(self._core, dims.ctypes.data, h.ctypes.data, f.ctypes.data,
+                                 a.ctypes.data, bl.ctypes.data, bu.ctypes.data)
+        return {"H": h, "g": f, "C": a[:mi], "u": bu[n:n + mi], "A": a[mi:],
+                "b": bu[n + mi:], "lb": bl[:n], "ub": bu[:n]}
 
     def last_qdd(self) -> np.ndarray:
         """q̈ of the last step (a copy)."""

@@ -134,6 +134,35 @@ def test_steps_match_the_python_controller(name: str, tasks) -> None:
             assert ev.last_min_distance == pytest.approx(want.min_distance, abs=1e-12)
 
 
+@pytest.mark.parametrize("name", ["lever", "dual", "pr2", "delta"])
+def test_the_core_builds_the_qp_of_the_python_blocks(name: str, tasks) -> None:
+    """csrc/step.c mirrors control/blocks: the QP the core hands DAQP is the Stack's QP
+    (H, g, equalities, inequalities in the same row order, bounds), to rounding."""
+    compiled = tasks[name]
+    states = _episode(compiled, 1, 1)
+    py, core = Controller(compiled), Controller(compiled).native_core()
+    assert core is not None
+    core.exact_reference()
+    compared = 0
+    for k, (s, target) in enumerate(states):
+        py.step(s.mode, target, s.q, s.qd, s.t)
+        core.step(s.mode, target, s.q, s.qd, s.t)
+        if k % 10:
+            continue
+        assert py.last_stack is not None
+        want, got = py.last_stack.qp(), core.last_qp()
+        assert got is not None
+        for key in ("H", "g", "A", "b", "C", "u", "lb", "ub"):
+            a, b = np.asarray(getattr(want, key)), got[key]
+            assert a.shape == b.shape, (k, key)
+            finite = np.isfinite(a)
+            assert np.array_equal(finite, np.isfinite(b)), (k, key)
+            scale = max(1.0, float(np.max(np.abs(a[finite]), initial=0.0)))
+            assert np.max(np.abs(a[finite] - b[finite]), initial=0.0) <= 1e-9 * scale, (k, key)
+        compared += 1
+    assert compared >= 20
+
+
 @pytest.mark.parametrize("name", ["lever", "dual"])
 def test_whole_decisions_agree(name: str, tasks) -> None:
     """One decision (1 s, 200 steps) from the same state: native and Python end together."""

@@ -187,6 +187,7 @@ typedef struct {
     double *last_qdd;
     rd_nullspace ns;
     rd_observer obs;
+    int qp_n, qp_me, qp_mi;        /* the last main QP's size (rd_core_last_qp) */
     rd_qp main_qp, brake_qp;
     double *last_h;
     int last_h_n;

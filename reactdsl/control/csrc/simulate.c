@@ -260,6 +260,26 @@ void rd_core_last_qdd(const rd_core *c, double *out) {
     memcpy(out, c->qdd, sizeof(double) * c->s.nq);
 }
 
+/* The main QP of the last step as stack_qp wrote it (inspection, tests): dims = (n, me, mi);
+   with H (n x n), f (n), A ((mi + me) x n: inequalities first), bl and bu (n + mi + me:
+   the bounds on x, then the rows') not NULL, their contents. Returns 0, or -1 when no step
+   has run. */
+int rd_core_last_qp(const rd_core *c, int *dims, double *H, double *f, double *A,
+                    double *bl, double *bu) {
+    if (!c->has_last) return -1;
+    const rd_qp *qp = &c->main_qp;
+    int n = c->qp_n, rows = c->qp_me + c->qp_mi;
+    dims[0] = n;
+    dims[1] = c->qp_me;
+    dims[2] = c->qp_mi;
+    if (H) memcpy(H, qp->H, sizeof(double) * n * n);
+    if (f) memcpy(f, qp->f, sizeof(double) * n);
+    if (A) memcpy(A, qp->A, sizeof(double) * rows * n);
+    if (bl) memcpy(bl, qp->bl, sizeof(double) * (n + rows));
+    if (bu) memcpy(bu, qp->bu, sizeof(double) * (n + rows));
+    return 0;
+}
+
 /* The shortcuts of step.c on or off (the box bound of the broad phase, the low-rank
    projector): off, the steps are those of the Python controller to rounding. */
 void rd_core_set_fast(rd_core *c, int on) { c->s.fast = on; }

@@ -631,6 +631,9 @@ int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *
     regularisation(c, qd, qp, nx);
     if (soft_target(c, plan, c->qm, c->qdm, tm, qp, nx, &m_count)) return -1;
     stack_qp(c, m, plan, qp, nx, n_gov, coll);
+    c->qp_n = nx;
+    c->qp_me = me;
+    c->qp_mi = mi;
     /* H unchanged since the last solve of this workspace: DAQP keeps its factorisation */
     const double *H = qp->H;
     int h_changed = 1;
