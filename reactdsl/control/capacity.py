@@ -20,8 +20,13 @@ projection — the PR2 torso at 0.1 m/s² — capped every candidate at a tenth 
 head could do): with P = I − V_r V_rᵀ the orthogonal projector onto null(A_s) (V_r: the
 right singular vectors of A_s with singular value above ``RANK_TOL`` σ_max), for each
 candidate w ∈ {sign(j_s), sign(P j_s), P j_s} the point y = P w / ‖P w‖_∞ lies on the box
-and in null(A_s), and c(j) ≥ j_s·y. Without equality rows P = I and the first candidate is
-the exact optimum Σᵢ |jᵢ| aᵢ.
+and in null(A_s), and c(j) ≥ j_s·y. ``sign`` has a dead zone (``SIGN_TOL``): an entry within
+10⁻¹² of the vector's largest is 0, since it is zero but for rounding (a collision row's
+entry on a joint both bodies hang from, J_a − J_b, is exactly 0 from one kinematics and
+±1e-17 from another), and its sign would otherwise add or drop a whole column of P in the
+candidate by rounding alone (measured on dual: a 1 % different capacity, a collision row's
+right-hand side 3e-3 apart between the C core and the Python controller). Without equality
+rows P = I and the first candidate is the exact optimum Σᵢ |jᵢ| aᵢ.
 """
 
 from __future__ import annotations
@@ -37,6 +42,14 @@ REFRESH = 5
 200 Hz)."""
 FIXED_TOL = 1e-6
 """c(j) below this share of the box's Σ|jᵢ| aᵢ: the row is fixed by the equalities."""
+SIGN_TOL = 1e-12
+"""Entries of a candidate's vector within this share of its largest count as zero."""
+
+
+def dead_zone_sign(x: np.ndarray) -> np.ndarray:
+    """sign(x) row by row, 0 where |x| ≤ ``SIGN_TOL`` × max|x| of the row."""
+    cut = SIGN_TOL * np.abs(x).max(axis=-1, keepdims=True)
+    return np.where(np.abs(x) > cut, np.sign(x), 0.0)
 
 
 class NullSpace:
@@ -110,7 +123,7 @@ class NullSpace:
         js = rows * self.accel                        # the LP in y = x / a: |y| ≤ 1
         pj = js @ p                                   # P symmetric: rows of (P jᵀ)ᵀ
         best = np.zeros(len(rows))
-        for w in (np.sign(js), np.sign(pj), pj):
+        for w in (dead_zone_sign(js), dead_zone_sign(pj), pj):
             y = w @ p
             reach = np.abs(y).max(axis=1)
             ok = reach > 1e-12

@@ -84,3 +84,25 @@ def test_the_projector_is_kept_within_a_mode_and_renewed_on_a_new_one() -> None:
     assert ns.projector is first                  # kept: P turns slowly with q
     ns.update(np.array([[0.0, 1.0]]), key=1)
     np.testing.assert_allclose(ns.projector, [[1.0, 0.0], [0.0, 0.0]], atol=1e-12)
+
+
+def test_entries_zero_but_for_rounding_do_not_move_the_capacity() -> None:
+    # a collision row's entry on a joint both bodies share is J_a − J_b = 0 exactly in one
+    # implementation and ±1e-17 in another; its sign must not change the sign(j_s)
+    # candidate (it would add or drop a whole column of P: measured on dual, a 1 %
+    # different capacity and a collision row's right-hand side 3e-3 apart)
+    from reactdsl.control import native
+
+    rng = np.random.default_rng(11)
+    n = 6
+    accel = rng.uniform(0.5, 4.0, n)
+    ns = NullSpace(accel)
+    ns.update(rng.normal(size=(2, n)))
+    rows = rng.normal(size=(200, n))
+    rows[:, 4] = 0.0
+    exact = ns.capacity_numpy(rows)
+    noisy = rows.copy()
+    noisy[:, 4] = 1e-17 * rng.choice([-1.0, 1.0], size=200)
+    np.testing.assert_allclose(ns.capacity_numpy(noisy), exact, rtol=1e-12)
+    if native.library() is not None:
+        np.testing.assert_allclose(ns.capacity(noisy), exact, rtol=1e-12)

@@ -18,6 +18,15 @@ static double best_candidate(int n, const double *js, const double *y, double fr
     return best > fixed_tol * free ? best : free;
 }
 
+/* w = sign(x) with the dead zone of capacity.dead_zone_sign: 0 where |x_i| <= SIGN_TOL
+   max|x| (zero but for rounding). */
+static void dead_zone_sign(int n, const double *x, double *w) {
+    double big = 0.0;
+    for (int i = 0; i < n; ++i) big = rd_mx(big, fabs(x[i]));
+    double cut = 1e-12 * big;
+    for (int i = 0; i < n; ++i) w[i] = fabs(x[i]) > cut ? (x[i] > 0 ? 1.0 : -1.0) : 0.0;
+}
+
 /* rows: K x n, accel: n, P: n x n (symmetric), work: 8n. For each row j, with
    js = j o a: free = sum |js_i|; best = max over w in {sign(js), sign(P js), P js} of
    js . y / max|y|, y = P w (skipped when max|y| <= 1e-12); out = best if best >
@@ -43,11 +52,9 @@ void rd_capacity(int K, int n, const double *rows, const double *accel, const do
             double x = js[l];
             for (int i = 0; i < n; ++i) pj[i] += Pl[i] * x;
         }
-        for (int l = 0; l < n; ++l) {
-            w[l] = js[l] > 0 ? 1.0 : (js[l] < 0 ? -1.0 : 0.0);
-            w[n + l] = pj[l] > 0 ? 1.0 : (pj[l] < 0 ? -1.0 : 0.0);
-            w[2 * n + l] = pj[l];
-        }
+        dead_zone_sign(n, js, w);
+        dead_zone_sign(n, pj, w + n);
+        for (int l = 0; l < n; ++l) w[2 * n + l] = pj[l];
         for (int i = 0; i < 3 * n; ++i) y[i] = 0.0;
         for (int l = 0; l < n; ++l) {
             const double *Pl = P + (long)n * l;
@@ -145,10 +152,8 @@ void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *
                 continue;
             }
         }
-        for (int l = 0; l < n; ++l) {
-            w[l] = js[l] > 0 ? 1.0 : (js[l] < 0 ? -1.0 : 0.0);
-            w[n + l] = pj[l] > 0 ? 1.0 : (pj[l] < 0 ? -1.0 : 0.0);
-        }
+        dead_zone_sign(n, js, w);
+        dead_zone_sign(n, pj, w + n);
         project2(n, r, V, w, w + n, y, y + n);
         memcpy(y + 2 * n, pj, sizeof(double) * n);
         out[k] = best_candidate(n, js, y, free, fixed_tol);
