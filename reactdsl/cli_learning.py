@@ -26,6 +26,11 @@ class Disturb(StrEnum):
     push = "push"
 
 
+class ObstaclePlacement(StrEnum):
+    clear_path = "clear-path"
+    ahead = "ahead"
+
+
 class Meshes(StrEnum):
     collision = "collision"
     visual = "visual"
@@ -281,6 +286,11 @@ def evaluate(
     obstacle_radius: Annotated[float, typer.Option(min=0.001, help="obstacle: sphere radius "
                                                    "(m).")] = 0.05,
     pushes: Annotated[int, typer.Option(min=1, help="push: impulses per episode.")] = 3,
+    obstacle_placement: Annotated[ObstaclePlacement, typer.Option(
+        help="obstacle: clear-path refuses a sphere that blocks the only path a 1-DOF object "
+        "(and the gripper holding it) must sweep to the goal, which no controller could "
+        "pass; ahead is the earlier rule (anywhere ahead of the gripper).")] = (
+        ObstaclePlacement.clear_path),
     html_failures: Annotated[Path | None, typer.Option(
         "--html-failures", help="Write a 3D replay page (HTML) of every failed trial into "
         "this folder.")] = None,
@@ -303,7 +313,7 @@ def evaluate(
     if disturb:
         _evaluate_disturbed(file, policy, trials, seed, rollout, workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,
-                            html_failures)
+                            html_failures, obstacle_placement.value.replace("-", "_"))
         return
     from .compiler import compile_task
     from .learn.evaluate import TrialOptions
@@ -363,7 +373,8 @@ def convert_policy(
 def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int, rollout: bool,
                         workers: int | None, output: Path | None, kinds: list[Disturb],
                         drop_after: float, obstacle_radius: float, pushes: int,
-                        html_failures: Path | None) -> None:
+                        html_failures: Path | None,
+                        obstacle_placement: str = "clear_path") -> None:
     from .compiler import compile_task
     from .learn.disturb import DisturbSpec
     from .learn.disturb.protocol import run_protocol
@@ -372,7 +383,7 @@ def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int, rollou
     with _user_errors(file):
         compiled = compile_task(file)
         cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout)
-        spec = DisturbSpec("none", drop_after, obstacle_radius, pushes)
+        spec = DisturbSpec("none", drop_after, obstacle_radius, pushes, obstacle_placement)
         rep = run_protocol(file, policy, [k.value for k in kinds], trials=trials, seed=seed,
                            rollout=cfg, workers=workers, spec=spec, html_failures=html_failures,
                            say=lambda m: err.print(f"run: {m}", markup=False))
@@ -380,7 +391,8 @@ def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int, rollou
     atomic_write_text(path, json.dumps(rep, indent=1) + "\n")
     runs = rep["summary"]
     table = Table(title=f"{compiled.task.name}: {trials} random starts, rollout "
-                  f"{'on' if cfg.enabled else 'off'}, same starts in every column",
+                  f"{'on' if cfg.enabled else 'off'}, same starts in every column, obstacle "
+                  f"placement {spec.obstacle_placement.replace('_', '-')}",
                   title_justify="left")
     table.add_column("measure")
     for name in runs:
@@ -400,6 +412,9 @@ def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int, rollou
         ("max hard-row violation", lambda r: f"{r['max_violation']:.2e}"),
         ("drop to re-grasp mean / max (s)", lambda r: "-" if "drop_to_regrasp_s" not in r
          else f"{fmt(r['drop_to_regrasp_s']['mean'])} / {fmt(r['drop_to_regrasp_s']['max'])}"),
+        ("obstacle: trials with a refused path-blocking sphere / never placed",
+         lambda r: "-" if "trials_with_path_rejections" not in r
+         else f"{r['trials_with_path_rejections']} / {r['never_placed_because_blocked']}"),
         ("wall time (s)", lambda r: f"{r['wall_s']:.0f}"),
     ]
     for label, cell in rows:

@@ -16,7 +16,7 @@ import numpy as np
 from ..step_tap import Probe
 from .drop import Drop
 from .measure import Measure
-from .obstacle import AppearingObstacle
+from .obstacle import PLACEMENTS, AppearingObstacle
 from .push import Push
 
 KINDS = ("drop", "obstacle", "push")
@@ -33,6 +33,9 @@ class DisturbSpec:
     """obstacle: sphere radius (m)."""
     pushes: int = 3
     """push: impulses per episode."""
+    obstacle_placement: str = "clear_path"
+    """obstacle: 'clear_path' (no sphere on a forced path to the goal, see ``forced_path``)
+    or 'ahead' (the earlier rule: anywhere ahead of the gripper that touches nothing)."""
 
     def __post_init__(self) -> None:
         if self.kind not in ("none", *KINDS):
@@ -40,6 +43,9 @@ class DisturbSpec:
         if self.drop_after_s < 0 or self.obstacle_radius <= 0 or self.pushes < 1:
             raise ValueError("disturbance settings: drop time ≥ 0 s, obstacle radius > 0 m, "
                              "at least one push")
+        if self.obstacle_placement not in PLACEMENTS:
+            raise ValueError(f"obstacle placement {self.obstacle_placement!r}: choose from "
+                             f"{', '.join(PLACEMENTS)}")
 
 
 def probes_for(spec: DisturbSpec, seed: int, trial: int, reference_s: float,
@@ -51,7 +57,8 @@ def probes_for(spec: DisturbSpec, seed: int, trial: int, reference_s: float,
     if spec.kind == "drop":
         out.append(Drop(rng, spec.drop_after_s))
     elif spec.kind == "obstacle":
-        out.append(AppearingObstacle(rng, ref, spec.obstacle_radius))
+        out.append(AppearingObstacle(rng, ref, spec.obstacle_radius,
+                                     spec.obstacle_placement))
     elif spec.kind == "push":
         out.append(Push(rng, ref, spec.pushes))
     out.append(Measure(series=series))

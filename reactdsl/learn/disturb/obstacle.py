@@ -8,6 +8,22 @@ distance it would travel in half a second. It must not touch anything when it ap
 body ≥ m + 1 cm away on the true shapes; otherwise ℓ grows by half, twice, and then the next
 try is 10 steps later). The policy is not told; the controllers get its collision rows
 (``TaskEnv.add_obstacle``), rollouts included.
+
+Placement rule (``placement``): ``"clear_path"`` (the default) also rejects a sphere that
+blocks a forced path (``forced_path``): closer than the margin m to the volume that a 1-DOF
+object must sweep from its current q to its goal q, or to the link of a gripper that holds it
+rigidly (the grasp rows make that link follow the same path). Such a sphere makes the goal
+unreachable for every controller, so an episode with it measures impossibility, not
+reactivity: on ``tasks/lever.yaml`` a sphere ahead of the hand that holds the lever lies on
+the lever's arc (0 of 11 such episodes could succeed). A rejected candidate counts like one
+that touches something (ℓ grows, then the next try is 10 steps later), so the sphere appears
+later, or, if every try until the end is blocked, not at all (reported, ``applied`` false,
+``rejected_on_path`` > 0). ``"ahead"`` is the earlier rule (no path check), kept so both
+figures can be reported. Why this rule and not "only while nothing is held": it is as cheap
+(a few hundred distance queries per candidate), it still places spheres while an object is
+held whenever they leave its path open (ahead of a gripper carrying a free object, or far
+enough along the tangent of an arc), and it also rejects a sphere that a free gripper would
+leave on a 1-DOF object's future path.
 """
 
 from __future__ import annotations
@@ -19,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ...viz.replay_scene import Poser, collision_bodies
+from .forced_path import path_blocked
 
 if TYPE_CHECKING:
     from ...env.task_env import TaskEnv
@@ -26,13 +43,19 @@ if TYPE_CHECKING:
 NAME = "appearing_sphere"
 MIN_SPEED = 0.02
 """m/s: slower grippers do not count as moving."""
+PLACEMENTS = ("clear_path", "ahead")
 
 
 class AppearingObstacle:
     name = "obstacle"
 
-    def __init__(self, rng: np.random.Generator, reference_s: float, radius: float = 0.05):
+    def __init__(self, rng: np.random.Generator, reference_s: float, radius: float = 0.05,
+                 placement: str = "clear_path"):
+        if placement not in PLACEMENTS:
+            raise ValueError(f"obstacle placement {placement!r}: choose from "
+                             f"{', '.join(PLACEMENTS)}")
         self.radius = radius
+        self.placement = placement
         self.at = float(rng.uniform(0.1, 0.9)) * reference_s
 
     def start(self, env: TaskEnv) -> None:
@@ -42,6 +65,7 @@ class AppearingObstacle:
         self.mode: str | None = None
         self.holding = False
         self.events: list[dict[str, Any]] = []
+        self.rejected: list[dict[str, Any]] = []
         self.added: list[dict[str, Any]] = []
         self._next_try = self.at
         w = env.compiled.world
@@ -91,23 +115,33 @@ class AppearingObstacle:
         lead = max(0.05, 0.5 * speed)
         for grow in (1.0, 1.5, 2.25):
             c = p + v / speed * (self.radius + margin + lead * grow)
-            if self._clear(env, c, margin + 0.01):
-                desc = {"name": NAME, "xyz": [float(x) for x in c],
-                        "geometry": [{"sphere": self.radius}]}
-                env.add_obstacle(desc)
-                self.appeared_t, self.centre = env.state.t, desc["xyz"]
-                self.gripper = {"xyz": p.tolist(), "velocity": v.tolist()}
-                mode = env.compiled.graph.modes[env.state.mode]
-                self.mode, self.holding = mode.label, bool(mode.grasps())
-                self.events.append({"t": env.state.t, "kind": "obstacle",
-                                    "text": f"sphere r = {self.radius} m appears "
-                                            f"{self.radius + margin + lead * grow:.2f} m ahead"})
-                self.added.append({"t": env.state.t, "obstacle": desc})
-                return
+            if not self._clear(env, c, margin + 0.01):
+                continue
+            if self.placement == "clear_path":
+                obj = path_blocked(env, self._bodies, coal.Sphere(self.radius), c, margin)
+                if obj is not None:
+                    self.rejected.append({"t": env.state.t, "xyz": [float(x) for x in c],
+                                          "object": obj})
+                    continue
+            desc = {"name": NAME, "xyz": [float(x) for x in c],
+                    "geometry": [{"sphere": self.radius}]}
+            env.add_obstacle(desc)
+            self.appeared_t, self.centre = env.state.t, desc["xyz"]
+            self.gripper = {"xyz": p.tolist(), "velocity": v.tolist()}
+            mode = env.compiled.graph.modes[env.state.mode]
+            self.mode, self.holding = mode.label, bool(mode.grasps())
+            self.events.append({"t": env.state.t, "kind": "obstacle",
+                                "text": f"sphere r = {self.radius} m appears "
+                                        f"{self.radius + margin + lead * grow:.2f} m ahead"})
+            self.added.append({"t": env.state.t, "obstacle": desc})
+            return
         self._next_try = env.state.t + 10 * env.sim.dt
 
     def report(self) -> dict[str, Any]:
         return {"planned_s": self.at, "appeared_s": self.appeared_t,
                 "applied": self.appeared_t is not None, "centre": self.centre,
                 "gripper": self.gripper, "mode": self.mode, "while_holding": self.holding,
-                "radius_m": self.radius, "events": self.events, "added_obstacles": self.added}
+                "radius_m": self.radius, "placement": self.placement,
+                "rejected_on_path": len(self.rejected),
+                "first_rejections": self.rejected[:5], "events": self.events,
+                "added_obstacles": self.added}

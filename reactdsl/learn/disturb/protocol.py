@@ -62,6 +62,11 @@ def summarise(ev: Evaluation, kind: str) -> dict[str, Any]:
         free = [i for i in applied if not d[i]["while_holding"]]
         out["success_when_applied_free"] = (
             float(np.mean([trials[i].success for i in free])) if free else None)
+        # clear_path: candidates refused because they blocked a forced path to the goal
+        out["trials_with_path_rejections"] = int(sum(x.get("rejected_on_path", 0) > 0
+                                                     for x in d))
+        out["never_placed_because_blocked"] = int(sum(
+            not x["applied"] and x.get("rejected_on_path", 0) > 0 for x in d))
     elif kind == "push":
         out["pushes"] = int(sum(x["applied"] for x in d))
         out["applied"] = int(sum(x["applied"] > 0 for x in d))
@@ -97,4 +102,5 @@ def run_protocol(task: str | Path, policy: str | Path, kinds: list[str], *, tria
             "rollout": base.rollout, "settings": {
                 "drop_after_s": base_spec.drop_after_s,
                 "obstacle_radius_m": base_spec.obstacle_radius,
+                "obstacle_placement": base_spec.obstacle_placement,
                 "pushes": base_spec.pushes}, "summary": runs, "per_trial": per_trial}

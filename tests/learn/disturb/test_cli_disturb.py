@@ -43,6 +43,9 @@ def test_evaluate_under_every_disturbance(short, tmp_path: Path) -> None:
         assert r["max_violation"] >= 0 and r["min_clearance_m"] < 1.0, name
     assert "drop_to_regrasp_s" in runs["drop"] and runs["push"]["pushes"] <= 2
     assert rep["settings"]["pushes"] == 2
+    assert rep["settings"]["obstacle_placement"] == "clear_path"  # the default
+    assert runs["obstacle"]["trials_with_path_rejections"] >= \
+        runs["obstacle"]["never_placed_because_blocked"] >= 0
     for name, trials in rep["per_trial"].items():
         kind = "none" if name == "undisturbed" else name
         page = pages / f"trial000-{kind}.html"
@@ -66,3 +69,6 @@ def test_bad_disturbance_is_exit_2(short) -> None:
     res = runner.invoke(app, ["evaluate", str(task), "--policy", str(policy),
                               "--disturb", "earthquake"])
     assert res.exit_code == 2 and "earthquake" in res.output
+    res = runner.invoke(app, ["evaluate", str(task), "--policy", str(policy),
+                              "--disturb", "obstacle", "--obstacle-placement", "nowhere"])
+    assert res.exit_code == 2 and "nowhere" in res.output

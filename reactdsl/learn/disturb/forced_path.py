@@ -1,0 +1,158 @@
+"""Forced paths: the volume a 1-DOF object must sweep to reach the goal, and what it carries.
+
+An object on a revolute or prismatic joint has one coordinate q_o. If the goal condition puts
+it in a placement with a ``q`` (``goal: {mode: {lever: open}}``, ``open: {q: [0.6]}``), every
+way to the goal moves q_o through the whole interval between its current value and the goal
+value: a bounded joint cannot go round, so that interval is the only path (an unbounded
+revolute joint has two, the arcs either way round; the path is blocked only if both are).
+While a gripper holds the object with a rigid grasp (no ``free_axis``), the mode's grasp rows
+fix the gripper frame to the handle, so the bodies of the gripper's link follow the object
+on that same path: their pose along it is
+
+    ᵂT_link(q_o') = ᵂT_o(q_o') · ᵂT_o(q_o)⁻¹ · ᵂT_link(q_o)      (relative pose measured now)
+
+A sphere that comes closer than the collision margin m to any of these bodies at any q_o' on
+the path makes the goal unreachable for every controller (they keep bodies ≥ m apart), so it
+tests no reactivity. ``path_blocked`` says whether it does, by sampling the path with steps of
+at most ``STEP_RAD`` (rad) or ``STEP_M`` (m): a point 0.5 m from a revolute axis moves ≤ 5 mm
+between samples, much less than the 2 cm margin plus the sphere radius, so a blocking sphere
+cannot hide between two samples.
+
+Not covered (stated, not guessed): the other links of the arm (their path depends on the arm's
+redundancy and IK branch), goals given by a ``region`` only, objects on free joints (no fixed
+path), and the gripper that *will* hold a not-yet-held object (its link is not swept here; the
+object itself is).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from ...viz.replay_scene import Body
+
+if TYPE_CHECKING:
+    from ...env.task_env import TaskEnv
+
+STEP_RAD = 0.01
+"""Largest sampling step along a revolute path (rad)."""
+STEP_M = 0.005
+"""Largest sampling step along a prismatic path (m)."""
+MAX_SAMPLES = 4000
+
+
+@dataclass
+class ForcedPath:
+    """One object's forced path: its coordinate index, joint and goal values."""
+
+    obj: str
+    index: int
+    """Position of q_o in the world's q."""
+    joint: int
+    """World-model joint of the object."""
+    revolute: bool
+    bounded: bool
+    goals: list[float]
+    """q_o of each goal placement the condition allows (any of them reaches the goal)."""
+
+
+def forced_paths(env: TaskEnv) -> list[ForcedPath]:
+    """The 1-DOF objects whose goal condition names placements with a ``q``."""
+    w = env.compiled.world
+    task = w.task
+    out = []
+    for o in task.objects:
+        if o.joint.type not in ("revolute", "prismatic") or o.name not in task.goal.mode:
+            continue
+        want = task.goal.mode[o.name]
+        words = want if isinstance(want, list) else [want]
+        goals = [float(o.placements[x].q[0]) for x in words
+                 if x in o.placements and o.placements[x].q is not None]
+        if not goals or len(goals) < len(words):
+            continue  # some allowed goal state is not a fixed q (a grasp, 'held'): no fixed path
+        i = w.index(o.name)
+        c = w.coordinates[i]
+        out.append(ForcedPath(o.name, i, int(w.model.getJointId(o.name)),
+                              o.joint.type == "revolute", c.bounded, goals))
+    return out
+
+
+def _samples(a: float, b: float, step: float) -> np.ndarray:
+    n = min(MAX_SAMPLES, max(2, math.ceil(abs(b - a) / step) + 1))
+    return np.linspace(a, b, n)
+
+
+def _routes(p: ForcedPath, q0: float, goal: float) -> list[np.ndarray]:
+    """The q_o samples of each way from q0 to goal."""
+    step = STEP_RAD if p.revolute else STEP_M
+    if p.revolute and not p.bounded:
+        d = (goal - q0) % (2 * math.pi)  # the arc going +, then the one going −
+        return [_samples(q0, q0 + d, step), _samples(q0, q0 + d - 2 * math.pi, step)]
+    return [_samples(q0, goal, step)]
+
+
+def _swept(env: TaskEnv, p: ForcedPath, bodies: list[Body]) -> list[tuple[Body, pin.SE3]]:
+    """Bodies on the path, each with its pose relative to the object's joint frame."""
+    w = env.compiled.world
+    model, data = w.model, w.model.createData()
+    pin.forwardKinematics(model, data, np.asarray(env.state.q, dtype=float))
+    o_inv = data.oMi[p.joint].inverse()
+    out = [(b, b.placement) for b in bodies
+           if b.shape is not None and b.joint == p.joint
+           and w.geometry_owner.get(b.name) == p.obj]
+    mode = env.compiled.graph.modes[env.state.mode]
+    state = mode.state(p.obj)
+    if isinstance(state, frozenset):  # held now: the rigidly grasping grippers' links follow
+        for g in w.task.grasps:
+            if g.label not in state or g.free_axis is not None:
+                continue
+            link_joint = int(model.frames[model.getFrameId(g.gripper)].parentJoint)
+            rel = o_inv * data.oMi[link_joint]
+            out += [(b, rel * b.placement) for b in bodies
+                    if b.shape is not None and b.joint == link_joint and b.kind == "robot"]
+    return out
+
+
+def _route_blocked(model: pin.Model, data: pin.Data, q: np.ndarray, p: ForcedPath,
+                   route: np.ndarray, swept: list[tuple[Body, pin.SE3]], sphere: coal.Sphere,
+                   tf: coal.Transform3s, clearance: float) -> bool:
+    """Whether a body on the path comes closer than ``clearance`` (m) at a sample of it."""
+    q = q.copy()
+    req = coal.DistanceRequest()
+    for qo in route:
+        q[p.index] = qo
+        pin.forwardKinematics(model, data, q)
+        oj = data.oMi[p.joint]
+        for b, rel in swept:
+            pose = oj * rel
+            d = coal.distance(sphere, tf, b.shape,
+                              coal.Transform3s(pose.rotation, pose.translation), req,
+                              coal.DistanceResult())
+            if d < clearance:
+                return True
+    return False
+
+
+def path_blocked(env: TaskEnv, bodies: list[Body], sphere: coal.Sphere, centre: np.ndarray,
+                 clearance: float) -> str | None:
+    """The object whose forced path the sphere blocks (closer than ``clearance`` m to a body
+    on it, on every way to every allowed goal), or None."""
+    w = env.compiled.world
+    model, data = w.model, w.model.createData()
+    now = np.asarray(env.state.q, dtype=float)
+    tf = coal.Transform3s(np.eye(3), np.asarray(centre, dtype=float))
+    for p in forced_paths(env):
+        swept = _swept(env, p, bodies)
+        if not swept:
+            continue
+        q0 = float(now[p.index])
+        ways = [r for g in p.goals for r in _routes(p, q0, g)]
+        if all(_route_blocked(model, data, now, p, r, swept, sphere, tf, clearance)
+               for r in ways):
+            return p.obj
+    return None

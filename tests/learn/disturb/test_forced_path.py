@@ -1,0 +1,95 @@
+"""Forced paths: a sphere on the only path a 1-DOF object (and the hand holding it) must sweep
+to the goal is refused by the obstacle protocol; one off that path is not."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from reactdsl.learn.disturb import DisturbSpec, Measure, probes_for
+from reactdsl.learn.disturb.forced_path import forced_paths, path_blocked
+from reactdsl.learn.disturb.obstacle import AppearingObstacle
+from reactdsl.learn.episode import run_episode
+from reactdsl.viz.replay_scene import collision_bodies
+
+R = 0.05
+
+
+@pytest.fixture
+def held(env, grasp):
+    """A valid state of the grasp mode (the hand holds the lever's grip)."""
+    return env.sampler.sample(np.random.default_rng([0, 0]), grasp)
+
+
+def _hand_at(lever, q: np.ndarray, qo: float) -> np.ndarray:
+    """Where the hand's frame is when the lever turns to ``qo`` with the grasp kept rigid."""
+    w = lever.world
+    m, d = w.model, w.model.createData()
+    j, f = m.getJointId("lever"), m.getFrameId("arm/hand")
+    pin.forwardKinematics(m, d, q)
+    rel = d.oMi[j].inverse() * pin.updateFramePlacement(m, d, f)
+    q2 = q.copy()
+    q2[w.index("lever")] = qo
+    pin.forwardKinematics(m, d, q2)
+    return (d.oMi[j] * rel).translation.copy()
+
+
+def test_the_lever_has_one_bounded_forced_path_to_open(lever, env, start) -> None:
+    env.reset(options={"state": start})
+    (p,) = forced_paths(env)
+    assert (p.obj, p.revolute, p.bounded, p.goals) == ("lever", True, True, [0.6])
+
+
+def test_a_sphere_on_the_held_levers_arc_blocks_it_one_beyond_the_goal_does_not(
+        lever, env, held) -> None:
+    env.reset(options={"state": held})
+    q = np.asarray(env.state.q, dtype=float)
+    qo = float(q[lever.world.index("lever")])
+    assert qo < 0.3  # the goal (0.6) is ahead
+    bodies, sphere, m = collision_bodies(lever.world), coal.Sphere(R), 0.02
+    # on the arc the hand will sweep, 0.3 rad on: only the grasped hand's link reaches it
+    # there before the lever does (the hand sits 5 cm above the grip)
+    assert path_blocked(env, bodies, sphere, _hand_at(lever, q, qo + 0.3), m) == "lever"
+    # the same arc, but beyond the goal: the lever stops at 0.6 rad before reaching it
+    assert path_blocked(env, bodies, sphere, _hand_at(lever, q, 0.6 + 0.6), m) is None
+    # 30 cm to the side of the arc's plane
+    assert path_blocked(env, bodies, sphere,
+                        _hand_at(lever, q, qo + 0.3) + [0.0, 0.3, 0.0], m) is None
+
+
+def test_a_free_levers_own_sweep_counts_too(lever, env, start) -> None:
+    env.reset(options={"state": start})  # lever=closed (q = -0.6), the hand elsewhere
+    pivot = np.array([0.45, 0.15, 0.1])
+    upright = pivot + [0.0, 0.0, 0.2]  # where the lever's box passes at q = 0
+    bodies = collision_bodies(lever.world)
+    assert path_blocked(env, bodies, coal.Sphere(R), upright, 0.02) == "lever"
+    assert path_blocked(env, bodies, coal.Sphere(R), upright + [0, 0.3, 0], 0.02) is None
+
+
+def test_clear_path_refuses_the_blocking_sphere_and_the_lever_still_opens(
+        lever, env, held, script, open_) -> None:
+    # the earlier rule ('ahead') puts the sphere on the arc ahead of the holding hand
+    ahead = AppearingObstacle(np.random.default_rng(1), 1.0, R, "ahead")
+    run_episode(env, script([open_]), start=held, probes=[ahead, Measure()])
+    rep = ahead.report()
+    assert rep["applied"] and rep["while_holding"] and rep["rejected_on_path"] == 0
+    env.reset(options={"state": held})
+    assert path_blocked(env, collision_bodies(lever.world), coal.Sphere(R),
+                        np.array(rep["centre"]), 0.02) == "lever"
+    # the path rule refuses those candidates; the one it keeps leaves the arc open
+    clear = AppearingObstacle(np.random.default_rng(1), 1.0, R, "clear_path")
+    res = run_episode(env, script([open_]), start=held, probes=[clear, Measure()])
+    rep = res.extra["obstacle"]
+    assert rep["rejected_on_path"] >= 1 and rep["first_rejections"][0]["object"] == "lever"
+    assert rep["applied"] and res.success
+    assert res.extra["measure"]["penetration_steps"] == 0
+
+
+def test_placement_is_a_setting_with_a_checked_value() -> None:
+    ob = probes_for(DisturbSpec("obstacle", obstacle_placement="ahead"), 0, 0, 5.0)[0]
+    assert ob.placement == "ahead"
+    assert probes_for(DisturbSpec("obstacle"), 0, 0, 5.0)[0].placement == "clear_path"
+    with pytest.raises(ValueError, match="obstacle placement 'nowhere'"):
+        DisturbSpec("obstacle", obstacle_placement="nowhere")
