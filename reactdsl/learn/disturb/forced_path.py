@@ -44,6 +44,9 @@ STEP_RAD = 0.01
 STEP_M = 0.005
 """Largest sampling step along a prismatic path (m)."""
 MAX_SAMPLES = 4000
+GN_ITERS = 20
+GN_TOL = 1e-6
+"""Gauss–Newton iterations per traced sample, and the row tolerance (m or rad)."""
 
 
 @dataclass
@@ -138,21 +141,79 @@ def _route_blocked(model: pin.Model, data: pin.Data, q: np.ndarray, p: ForcedPat
     return False
 
 
+def trace(env: TaskEnv, p: ForcedPath, route: np.ndarray) -> list[np.ndarray] | None:
+    """The whole configuration along ``route`` when the current mode pins it: None unless the
+    mode's equality rows f_eq(q) = 0 leave one degree of freedom, q_o (rank of ∂f_eq/∂q
+    without q_o's column = nq − 1: q_o fixes every other coordinate locally). Then each sample
+    q_o' is followed by Gauss–Newton on the other coordinates from the previous sample
+    (continuation: it stays on the current branch, which the robot cannot leave while the
+    rows hold). Ends early where it stops converging (a singularity or the rows' end)."""
+    w = env.compiled.world
+    mode = env.state.mode
+    fn = env.compiled.mode_function(mode)
+    eq = env.controller.rows.position[mode].equality
+    if not eq.any():
+        return None
+    q = np.asarray(env.state.q, dtype=float).copy()
+    zero, t = np.zeros(w.nq), np.array([env.state.t])
+    other = np.array([i for i in range(w.nq) if i != p.index])
+    jac = np.array(fn.call_views(q, zero, t)[1])[eq][:, other]
+    if np.linalg.matrix_rank(jac, tol=1e-6) < len(other):
+        return None  # the mode leaves the robot free to move otherwise: not one fixed path
+    out = []
+    for qo in route:
+        q[p.index] = qo
+        for _ in range(GN_ITERS):
+            f, jac = fn.call_views(q, zero, t)[:2]
+            r = np.array(f).ravel()[eq]
+            if np.abs(r).max() < GN_TOL:
+                break
+            q[other] -= np.linalg.lstsq(np.array(jac)[eq][:, other], r, rcond=None)[0]
+        else:
+            return out
+        out.append(q.copy())
+    return out
+
+
+def _route_blocked_traced(model: pin.Model, data: pin.Data, qs: list[np.ndarray],
+                          bodies: list[Body], sphere: coal.Sphere, tf: coal.Transform3s,
+                          clearance: float) -> bool:
+    req = coal.DistanceRequest()
+    moving = [b for b in bodies if b.shape is not None and b.joint != 0
+              and b.moving_frame is None]
+    for q in qs:
+        pin.forwardKinematics(model, data, q)
+        for b in moving:
+            pose = data.oMi[b.joint] * b.placement
+            d = coal.distance(sphere, tf, b.shape,
+                              coal.Transform3s(pose.rotation, pose.translation), req,
+                              coal.DistanceResult())
+            if d < clearance:
+                return True
+    return False
+
+
 def path_blocked(env: TaskEnv, bodies: list[Body], sphere: coal.Sphere, centre: np.ndarray,
                  clearance: float) -> str | None:
     """The object whose forced path the sphere blocks (closer than ``clearance`` m to a body
-    on it, on every way to every allowed goal), or None."""
+    on it, on every way to every allowed goal), or None. Where the mode pins the whole
+    configuration to q_o (``trace``), every moving body on the traced path counts; otherwise
+    the object and the rigidly grasping links (``_swept``)."""
     w = env.compiled.world
     model, data = w.model, w.model.createData()
     now = np.asarray(env.state.q, dtype=float)
     tf = coal.Transform3s(np.eye(3), np.asarray(centre, dtype=float))
     for p in forced_paths(env):
-        swept = _swept(env, p, bodies)
-        if not swept:
-            continue
         q0 = float(now[p.index])
         ways = [r for g in p.goals for r in _routes(p, q0, g)]
-        if all(_route_blocked(model, data, now, p, r, swept, sphere, tf, clearance)
-               for r in ways):
+        traced = [trace(env, p, r) for r in ways]
+        if all(x is not None for x in traced):
+            if all(_route_blocked_traced(model, data, x, bodies, sphere, tf, clearance)
+                   for x in traced if x is not None):
+                return p.obj
+            continue
+        swept = _swept(env, p, bodies)
+        if swept and all(_route_blocked(model, data, now, p, r, swept, sphere, tf, clearance)
+                         for r in ways):
             return p.obj
     return None
