@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 from reactdsl.learn.disturb import DisturbSpec, Measure, probes_for
-from reactdsl.learn.disturb.forced_path import forced_paths, path_blocked
+from reactdsl.learn.disturb.forced_path import forced_paths, path_blocked, trace
 from reactdsl.learn.disturb.obstacle import AppearingObstacle
 from reactdsl.learn.episode import run_episode
 from reactdsl.viz.replay_scene import collision_bodies
@@ -93,3 +93,29 @@ def test_placement_is_a_setting_with_a_checked_value() -> None:
     assert probes_for(DisturbSpec("obstacle"), 0, 0, 5.0)[0].placement == "clear_path"
     with pytest.raises(ValueError, match="obstacle placement 'nowhere'"):
         DisturbSpec("obstacle", obstacle_placement="nowhere")
+
+
+def test_a_pinned_arm_is_traced_so_a_sphere_on_its_forearms_path_blocks(
+        lever, env, held, start) -> None:
+    # the UR5 (6 joints) holding the grip with a full 6-D grasp: q_o fixes every joint
+    env.reset(options={"state": held})
+    (p,) = forced_paths(env)
+    qo = float(env.state.q[p.index])
+    qs = trace(env, p, np.linspace(qo, 0.6, 30))
+    assert qs is not None and len(qs) == 30
+    f, *_ = env.compiled.mode_function(env.state.mode).call_views(
+        qs[-1], np.zeros(lever.world.nq), np.array([0.0]))
+    assert np.abs(np.asarray(f).ravel()[env.controller.rows.position[env.state.mode].equality]
+                  ).max() < 1e-6  # still on the grasp rows at the goal
+    m, d = lever.world.model, lever.world.model.createData()
+    wrist = m.getJointId("arm/wrist_1_joint")
+    pin.forwardKinematics(m, d, np.asarray(env.state.q, dtype=float))
+    now = d.oMi[wrist].translation.copy()
+    pin.forwardKinematics(m, d, qs[-1])
+    later = d.oMi[wrist].translation.copy()
+    assert np.linalg.norm(later - now) > 2 * R + 0.02  # its later place is well away from its place now
+    assert path_blocked(env, collision_bodies(lever.world), coal.Sphere(R), later,
+                        0.02) == "lever"
+    # in the free mode (lever=closed) nothing pins the arm: no trace
+    env.reset(options={"state": start})
+    assert trace(env, p, np.linspace(-0.6, 0.6, 5)) is None
