@@ -13,7 +13,10 @@ on that same path: their pose along it is
 
 A sphere that comes closer than the collision margin m to any of these bodies at any q_o' on
 the path makes the goal unreachable for every controller (they keep bodies ≥ m apart), so it
-tests no reactivity. ``path_blocked`` says whether it does, by sampling the path with steps of
+tests no reactivity. The distances are on the controllers' own shapes (``controller_bodies``:
+fitted capsules around link meshes, fatter than the meshes), since those are what they keep
+m apart: on the true meshes a sphere can leave the path open and still stop the arm.
+``path_blocked`` says whether it does, by sampling the path with steps of
 at most ``STEP_RAD`` (rad) or ``STEP_M`` (m): a point 0.5 m from a revolute axis moves ≤ 5 mm
 between samples, much less than the 2 cm margin plus the sphere radius, so a blocking sphere
 cannot hide between two samples.
@@ -62,6 +65,21 @@ class ForcedPath:
     bounded: bool
     goals: list[float]
     """q_o of each goal placement the condition allows (any of them reaches the goal)."""
+
+
+def controller_bodies(env: TaskEnv) -> list[Body]:
+    """The bodies the controllers keep clear, with their shapes (capsules for link meshes)."""
+    w = env.compiled.world
+    out = []
+    for g in env.controller.collisions.geometry.geometryObjects:
+        owner = w.geometry_owner.get(g.name)
+        if owner is None:
+            continue  # a run-time obstacle (none yet when a sphere is being placed)
+        kind = "object" if owner in {o.name for o in w.task.objects} else (
+            "obstacle" if owner in {o.name for o in w.task.obstacles} else "robot")
+        out.append(Body(g.name, kind, g.geometry, None, np.ones(3), int(g.parentJoint),
+                        pin.SE3(g.placement), w.moving_obstacles.get(g.name)))
+    return out
 
 
 def forced_paths(env: TaskEnv) -> list[ForcedPath]:

@@ -10,19 +10,20 @@ try is 10 steps later). The policy is not told; the controllers get its collisio
 (``TaskEnv.add_obstacle``), rollouts included.
 
 Placement rule (``placement``): ``"clear_path"`` (the default) also rejects a sphere that
-blocks a forced path (``forced_path``): closer than the margin m to the volume that a 1-DOF
-object must sweep from its current q to its goal q, or to the link of a gripper that holds it
-rigidly (the grasp rows make that link follow the same path). Such a sphere makes the goal
-unreachable for every controller, so an episode with it measures impossibility, not
-reactivity: on ``tasks/lever.yaml`` a sphere ahead of the hand that holds the lever lies on
-the lever's arc (0 of 11 such episodes could succeed). A rejected candidate counts like one
-that touches something (ℓ grows, then the next try is 10 steps later), so the sphere appears
-later, or, if every try until the end is blocked, not at all (reported, ``applied`` false,
-``rejected_on_path`` > 0). ``"ahead"`` is the earlier rule (no path check), kept so both
-figures can be reported. Why this rule and not "only while nothing is held": it is as cheap
-(a few hundred distance queries per candidate), it still places spheres while an object is
-held whenever they leave its path open (ahead of a gripper carrying a free object, or far
-enough along the tangent of an arc), and it also rejects a sphere that a free gripper would
+blocks a forced path (``forced_path``): closer than the margin m (on the controllers' shapes)
+to the volume that a 1-DOF object must sweep from its current q to its goal q, and with it the
+robot where the mode's rows pin every joint to that q (a 6-joint arm holding the object with a
+full grasp: the path is traced), else the link of a gripper that holds it rigidly. Such a
+sphere makes the goal unreachable for every controller, so an episode with it measures
+impossibility, not reactivity: on ``tasks/lever.yaml`` a sphere ahead of the hand that holds
+the lever lies on the lever's arc (0 of 11 such episodes could succeed). A rejected candidate
+counts like one that touches something (ℓ grows, then the next try is 10 steps later), so the
+sphere appears later, or, if every try until the end is blocked, not at all (reported,
+``applied`` false, ``rejected_on_path`` > 0). ``"ahead"`` is the earlier rule (no path check),
+kept so both figures can be reported. Why this rule and not "only while nothing is held": it is
+as cheap (a few hundred distance queries per candidate), it still places spheres while an
+object is held whenever they leave its path open (ahead of a gripper carrying a free object, or
+far enough along the tangent of an arc), and it also rejects a sphere that a free gripper would
 leave on a 1-DOF object's future path.
 """
 
@@ -35,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from ...viz.replay_scene import Poser, collision_bodies
-from .forced_path import path_blocked
+from .forced_path import controller_bodies, path_blocked
 
 if TYPE_CHECKING:
     from ...env.task_env import TaskEnv
@@ -118,7 +119,8 @@ class AppearingObstacle:
             if not self._clear(env, c, margin + 0.01):
                 continue
             if self.placement == "clear_path":
-                obj = path_blocked(env, self._bodies, coal.Sphere(self.radius), c, margin)
+                obj = path_blocked(env, controller_bodies(env), coal.Sphere(self.radius), c,
+                                   margin)
                 if obj is not None:
                     self.rejected.append({"t": env.state.t, "xyz": [float(x) for x in c],
                                           "object": obj})

@@ -9,10 +9,9 @@ import pinocchio as pin
 import pytest
 
 from reactdsl.learn.disturb import DisturbSpec, Measure, probes_for
-from reactdsl.learn.disturb.forced_path import forced_paths, path_blocked, trace
+from reactdsl.learn.disturb.forced_path import controller_bodies, forced_paths, path_blocked, trace
 from reactdsl.learn.disturb.obstacle import AppearingObstacle
 from reactdsl.learn.episode import run_episode
-from reactdsl.viz.replay_scene import collision_bodies
 
 R = 0.05
 
@@ -48,7 +47,7 @@ def test_a_sphere_on_the_held_levers_arc_blocks_it_one_beyond_the_goal_does_not(
     q = np.asarray(env.state.q, dtype=float)
     qo = float(q[lever.world.index("lever")])
     assert qo < 0.3  # the goal (0.6) is ahead
-    bodies, sphere, m = collision_bodies(lever.world), coal.Sphere(R), 0.02
+    bodies, sphere, m = controller_bodies(env), coal.Sphere(R), 0.02
     # on the arc the hand will sweep, 0.3 rad on: only the grasped hand's link reaches it
     # there before the lever does (the hand sits 5 cm above the grip)
     assert path_blocked(env, bodies, sphere, _hand_at(lever, q, qo + 0.3), m) == "lever"
@@ -63,7 +62,7 @@ def test_a_free_levers_own_sweep_counts_too(lever, env, start) -> None:
     env.reset(options={"state": start})  # lever=closed (q = -0.6), the hand elsewhere
     pivot = np.array([0.45, 0.15, 0.1])
     upright = pivot + [0.0, 0.0, 0.2]  # where the lever's box passes at q = 0
-    bodies = collision_bodies(lever.world)
+    bodies = controller_bodies(env)
     assert path_blocked(env, bodies, coal.Sphere(R), upright, 0.02) == "lever"
     assert path_blocked(env, bodies, coal.Sphere(R), upright + [0, 0.3, 0], 0.02) is None
 
@@ -76,7 +75,7 @@ def test_clear_path_refuses_the_blocking_sphere_and_the_lever_still_opens(
     rep = ahead.report()
     assert rep["applied"] and rep["while_holding"] and rep["rejected_on_path"] == 0
     env.reset(options={"state": held})
-    assert path_blocked(env, collision_bodies(lever.world), coal.Sphere(R),
+    assert path_blocked(env, controller_bodies(env), coal.Sphere(R),
                         np.array(rep["centre"]), 0.02) == "lever"
     # the path rule refuses those candidates; the one it keeps leaves the arc open
     clear = AppearingObstacle(np.random.default_rng(1), 1.0, R, "clear_path")
@@ -113,8 +112,8 @@ def test_a_pinned_arm_is_traced_so_a_sphere_on_its_forearms_path_blocks(
     now = d.oMi[wrist].translation.copy()
     pin.forwardKinematics(m, d, qs[-1])
     later = d.oMi[wrist].translation.copy()
-    assert np.linalg.norm(later - now) > 2 * R + 0.02  # its later place is well away from its place now
-    assert path_blocked(env, collision_bodies(lever.world), coal.Sphere(R), later,
+    assert np.linalg.norm(later - now) > 2 * R + 0.02  # far from where it is now
+    assert path_blocked(env, controller_bodies(env), coal.Sphere(R), later,
                         0.02) == "lever"
     # in the free mode (lever=closed) nothing pins the arm: no trace
     env.reset(options={"state": start})
