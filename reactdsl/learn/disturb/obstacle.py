@@ -5,9 +5,9 @@ control step from then on at which a gripper moves (speed ≥ 2 cm/s; the fastes
 sphere of radius r appears on the gripper's path: at p + v̂ (r + m + ℓ), with p, v the
 gripper's position and velocity, m the collision margin and ℓ = max(5 cm, v · 0.5 s) the
 distance it would travel in half a second. It must not touch anything when it appears (every
-body ≥ m + 1 cm away on the true shapes; otherwise ℓ grows by half, twice, and then the next
-try is 10 steps later). The policy is not told; the controllers get its collision rows
-(``TaskEnv.add_obstacle``), rollouts included.
+body ≥ m + 1 cm away on the true shapes and on the controllers' capsules; otherwise ℓ grows
+by half, twice, and then the next try is 10 steps later). The policy is not told; the
+controllers get its collision rows (``TaskEnv.add_obstacle``), rollouts included.
 
 Placement rule (``placement``): ``"clear_path"`` (the default) also rejects a sphere that
 blocks a forced path (``forced_path``): closer than the margin m (on the controllers' shapes)
@@ -87,19 +87,22 @@ class AppearingObstacle:
         return best
 
     def _clear(self, env: TaskEnv, centre: np.ndarray, need: float) -> bool:
+        """Every body ≥ ``need`` (m) from the sphere, on the true shapes and on the
+        controllers' own (fatter) ones: a sphere that appears inside a link's capsule gives the
+        controllers a violated row at once, which no barrier can honour."""
         s = env.state
         sphere = coal.Sphere(self.radius)
         tf = coal.Transform3s(np.eye(3), centre)
         req = coal.DistanceRequest()
-        for b, pose in zip(self._bodies, self._poser.poses(self._bodies, s.q, s.t),
-                           strict=True):
-            if b.shape is None:
-                continue
-            res = coal.DistanceResult()
-            d = coal.distance(sphere, tf, b.shape, coal.Transform3s(pose[:3, :3], pose[:3, 3]),
-                              req, res)
-            if d < need:
-                return False
+        for bodies in (self._bodies, controller_bodies(env)):
+            for b, pose in zip(bodies, self._poser.poses(bodies, s.q, s.t), strict=True):
+                if b.shape is None:
+                    continue
+                res = coal.DistanceResult()
+                d = coal.distance(sphere, tf, b.shape,
+                                  coal.Transform3s(pose[:3, :3], pose[:3, 3]), req, res)
+                if d < need:
+                    return False
         return True
 
     def after_step(self, env: TaskEnv) -> None:
