@@ -12,6 +12,7 @@ from reactdsl.learn.disturb import DisturbSpec, Measure, probes_for
 from reactdsl.learn.disturb.forced_path import controller_bodies, forced_paths, path_blocked, trace
 from reactdsl.learn.disturb.obstacle import AppearingObstacle
 from reactdsl.learn.episode import run_episode
+from reactdsl.viz.replay_scene import collision_bodies
 
 R = 0.05
 
@@ -118,3 +119,35 @@ def test_a_pinned_arm_is_traced_so_a_sphere_on_its_forearms_path_blocks(
     # in the free mode (lever=closed) nothing pins the arm: no trace
     env.reset(options={"state": start})
     assert trace(env, p, np.linspace(-0.6, 0.6, 5)) is None
+
+
+def _nearest(bodies, poses, centre: np.ndarray) -> float:
+    tf = coal.Transform3s(np.eye(3), centre)
+    return min(coal.distance(coal.Sphere(R), tf, b.shape,
+                             coal.Transform3s(p[:3, :3], p[:3, 3]), coal.DistanceRequest(),
+                             coal.DistanceResult())
+               for b, p in zip(bodies, poses, strict=True) if b.shape is not None)
+
+
+def test_a_sphere_must_clear_the_controllers_capsules_not_only_the_meshes(
+        lever, env, start) -> None:
+    env.reset(options={"state": start})
+    ob = AppearingObstacle(np.random.default_rng(0), 1.0, R)
+    ob.start(env)
+    w = lever.world
+    m, d = w.model, w.model.createData()
+    pin.forwardKinematics(m, d, np.asarray(env.state.q, dtype=float))
+    a = d.oMi[m.getJointId("arm/shoulder_lift_joint")].translation
+    b = d.oMi[m.getJointId("arm/elbow_joint")].translation
+    axis = (b - a) / np.linalg.norm(b - a)
+    side = np.array([0.0, 1.0, 0.0]) - axis * axis[1]
+    side /= np.linalg.norm(side)
+    need = lever.task.collision.margin + 0.01
+    meshes, capsules = collision_bodies(w), controller_bodies(env)
+    pm = ob._poser.poses(meshes, env.state.q, 0.0)
+    pc = ob._poser.poses(capsules, env.state.q, 0.0)
+    # beside the upper arm: clear of its mesh, inside the capsule the controllers use for it
+    found = [c for c in (0.5 * (a + b) + s * side for s in np.arange(0.05, 0.3, 0.005))
+             if _nearest(meshes, pm, c) >= need and _nearest(capsules, pc, c) < need]
+    assert found
+    assert not ob._clear(env, found[0], need)
