@@ -6,7 +6,14 @@ sphere of radius r appears on the gripper's path: at p + v̂ (r + m + ℓ), with
 gripper's position and velocity, m the collision margin and ℓ = max(5 cm, v · 0.5 s) the
 distance it would travel in half a second. It must not touch anything when it appears (every
 body ≥ m + 1 cm away on the true shapes and on the controllers' capsules; otherwise ℓ grows
-by half, twice, and then the next try is 10 steps later). The policy is not told; the
+by half, twice, and then the next try is 10 steps later), and no moving body may be inside
+its braking distance of it: on the controllers' shapes, a body whose nearest point approaches
+the sphere at s (m/s) needs d ≥ m + 1 cm + s²/(2 a) + s Δ, a = the controllers' activation
+braking (``BrakingBarrier.activation_braking``: the deceleration they count on for any
+link), Δ = ``barrier.SPEED_HORIZON``. Closer than that no controller can stop in time; on
+``tasks/lever.yaml`` such a sphere (22 cm ahead of the gripper, ≥ 3 cm clear of every
+capsule, but in the path of the swinging wrist) was penetrated by 4.9 mm with every QP
+solved, by the Python controller and the native core alike. The policy is not told; the
 controllers get its collision rows (``TaskEnv.add_obstacle``), rollouts included.
 
 Placement rule (``placement``): ``"clear_path"`` (the default) also rejects a sphere that
@@ -35,6 +42,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from ...control.barrier import SPEED_HORIZON
 from ...viz.replay_scene import Poser, collision_bodies
 from .forced_path import controller_bodies, path_blocked
 
@@ -89,19 +97,28 @@ class AppearingObstacle:
     def _clear(self, env: TaskEnv, centre: np.ndarray, need: float) -> bool:
         """Every body ≥ ``need`` (m) from the sphere, on the true shapes and on the
         controllers' own (fatter) ones: a sphere that appears inside a link's capsule gives the
-        controllers a violated row at once, which no barrier can honour."""
+        controllers a violated row at once, which no barrier can honour. On the controllers'
+        shapes a moving body also needs its braking distance (module docstring)."""
         s = env.state
         sphere = coal.Sphere(self.radius)
         tf = coal.Transform3s(np.eye(3), centre)
         req = coal.DistanceRequest()
-        for bodies in (self._bodies, controller_bodies(env)):
+        model, data = env.compiled.world.model, self._data
+        pin.forwardKinematics(model, data, s.q, s.qd)
+        brake = env.controller.braking_act
+        for own, bodies in ((False, self._bodies), (True, controller_bodies(env))):
             for b, pose in zip(bodies, self._poser.poses(bodies, s.q, s.t), strict=True):
                 if b.shape is None:
                     continue
                 res = coal.DistanceResult()
                 d = coal.distance(sphere, tf, b.shape,
                                   coal.Transform3s(pose[:3, :3], pose[:3, 3]), req, res)
-                if d < need:
+                extra = 0.0
+                if own and b.joint > 0:
+                    s_in = _approach_speed(data, b.joint, res.getNearestPoint2(),
+                                           res.getNearestPoint1())
+                    extra = s_in * s_in / (2.0 * brake) + s_in * SPEED_HORIZON
+                if d < need + extra:
                     return False
         return True
 
@@ -150,3 +167,20 @@ class AppearingObstacle:
                 "rejected_on_path": len(self.rejected),
                 "first_rejections": self.rejected[:5], "events": self.events,
                 "added_obstacles": self.added}
+
+
+def _approach_speed(data: pin.Data, joint: int, on_body: np.ndarray,
+                    on_sphere: np.ndarray) -> float:
+    """m/s at which the body's point ``on_body`` (world) moves towards ``on_sphere``
+    (pinocchio's ``data`` after ``forwardKinematics`` with q̇): v_o + ω × (p − o), projected on
+    the unit vector from the point to the sphere's nearest point; 0 when moving away."""
+    v = data.v[joint]
+    m = data.oMi[joint]
+    w_lin, w_ang = m.rotation @ v.linear, m.rotation @ v.angular
+    p = np.asarray(on_body, dtype=float)
+    vp = w_lin + np.cross(w_ang, p - m.translation)
+    gap = np.asarray(on_sphere, dtype=float) - p
+    norm = float(np.linalg.norm(gap))
+    if norm < 1e-9:
+        return float(np.linalg.norm(vp))
+    return max(0.0, float(vp @ gap) / norm)

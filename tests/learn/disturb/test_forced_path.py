@@ -151,3 +151,43 @@ def test_a_sphere_must_clear_the_controllers_capsules_not_only_the_meshes(
              if _nearest(meshes, pm, c) >= need and _nearest(capsules, pc, c) < need]
     assert found
     assert not ob._clear(env, found[0], need)
+
+
+def test_a_sphere_inside_a_moving_links_braking_distance_is_refused(lever, env, start) -> None:
+    # the same spot beside the forearm is fine while the arm rests and refused while the
+    # elbow swings the forearm towards it faster than the controllers can brake in the gap
+    w = lever.world
+    m, d = w.model, w.model.createData()
+    q = np.asarray(start.q, dtype=float)
+    pin.forwardKinematics(m, d, q)
+    wj = m.getJointId("arm/wrist_1_joint")
+    wrist = d.oMi[wj].translation.copy()
+    q2 = q.copy()
+    q2[w.index("arm/elbow_joint")] += 1e-4            # where the elbow moves the wrist
+    pin.forwardKinematics(m, d, q2)
+    tangent = d.oMi[wj].translation - wrist
+    tangent /= np.linalg.norm(tangent)
+    ob = AppearingObstacle(np.random.default_rng(0), 1.0, R)
+    need = lever.task.collision.margin + 0.01
+    spot, sign = None, 0.0
+    for sgn in (1.0, -1.0):
+        for gap in np.arange(0.06, 0.4, 0.01):       # the nearest spot ahead that is clear
+            c = wrist + sgn * tangent * (R + need + gap)
+            env.reset(options={"state": start})
+            ob.start(env)
+            if ob._clear(env, c, need):
+                spot, sign = c, sgn
+                break
+        if spot is not None:
+            break
+    assert spot is not None
+    qd = np.zeros_like(q)
+    qd[w.index("arm/elbow_joint")] = 2.0 * sign       # rad/s: the forearm swings at ~0.8 m/s
+    moving = start.copy()
+    moving.qd = qd
+    env.reset(options={"state": moving})
+    ob.start(env)
+    assert not ob._clear(env, spot, need)
+    env.reset(options={"state": start})
+    ob.start(env)
+    assert ob._clear(env, spot, need)
