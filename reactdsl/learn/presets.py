@@ -67,8 +67,16 @@ PAPER = Preset(episodes=10_000, max_steps=1000, repeat=(0, 10), epochs=100, rand
                batch_size=320, learning_rate=1e-4, gamma=0.95, name="paper")
 QUICK = Preset(episodes=800, max_steps=15, repeat=(0, 3), epochs=300, random_targets=8,
                batch_size=64, learning_rate=1e-3, name="quick")
+BENCH = Preset(episodes=1000, max_steps=30, repeat=(0, 5), epochs=150, random_targets=8,
+               batch_size=64, learning_rate=1e-3, name="bench")
+"""``quick`` with data episodes made for chains of 4–6 switches (dual, pr2), measured on
+dual (docs/results.md, issue 11): a mode switch from a valid random state of its source mode
+takes 3–5 decisions (or stalls), so runs of 1–4 decisions (repeat 0–3) rarely complete one;
+``quick``'s 800 × 15-decision episodes held only 12 terminal transitions in 11 904 and 19 / 13 /
+12 forward switches on the first / second / last edge. Runs of 1–6 decisions in episodes of
+30; 150 epochs keep the number of Adam steps near ``quick``'s on twice the data."""
 
-PRESETS: dict[str, Preset] = {"paper": PAPER, "quick": QUICK}
+PRESETS: dict[str, Preset] = {"paper": PAPER, "quick": QUICK, "bench": BENCH}
 
 
 def get_preset(name: str) -> Preset:
