@@ -11,6 +11,11 @@ episode, the planner's success, execution time, planning time and planning + exe
     .venv/bin/python benchmarks/tables.py [TASK ...] [--k 10] [--trials 100] [--preset quick]
         [--planner-budget-s 60] [--out benchmarks/results] [--workers N]
 
+``--kept-only`` builds the tables from the JSON files already under ``--out`` (the committed
+ones: ``policy-seed<s>.json`` for s < K, ``planner.json`` or ``planner-evaluation.json``)
+without training, evaluating or planning anything; K is then the number of policy files
+found, which may be fewer than ``--k``.
+
 Resumable: every finished policy (``policy.zip``), policy evaluation
 (``OUT/<task>/policy-seed<s>.json``) and planner trial (``OUT/<task>/planner.json``, written
 after every trial) is kept and not redone when the command runs again. Progress goes to
@@ -60,6 +65,10 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
             say(f"{task.stem}: policy seed {s}: evaluation kept ({report})")
             summaries.append(kept)
             continue
+        if args.kept_only:
+            say(f"{task.stem}: policy seed {s}: no evaluation of {args.trials} trials at "
+                f"seed {args.seed} in {report}; left out (--kept-only)")
+            continue
         run = (args.runs / task.stem / f"policy-seed{s}-{args.preset}" if args.runs
                else default_out_dir(compiled, s, args.preset))
         train_json = run / "train.json"
@@ -78,6 +87,7 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
         data = ev.to_json()
         data["summary"]["train"] = {k: trained[k] for k in
                                     ("transitions", "episodes", "data_s", "train_s", "epochs")}
+        data["summary"]["train"]["preset"] = trained.get("preset")
         _write(report, data)
         say(f"{task.stem}: policy seed {s}: success {100 * ev.success_rate:.0f} %")
         summaries.append(data["summary"])
@@ -89,6 +99,13 @@ def planner_run(task: Path, args, out: Path) -> dict:
     from reactdsl.plan.protocol import PlannerTrial, evaluate_planner
 
     path = out / "planner.json"
+    if args.kept_only:
+        for kept in (path, out / "planner-evaluation.json"):
+            if kept.is_file():
+                say(f"{task.stem}: planner: kept ({kept})")
+                return json.loads(kept.read_text()).get("summary", {})
+        say(f"{task.stem}: planner: no kept run in {out}; left out (--kept-only)")
+        return {}
     done: list[PlannerTrial] = []
     if path.is_file():
         old = json.loads(path.read_text())
@@ -126,12 +143,19 @@ def _stats(xs: list[float]) -> dict | None:
             "min": min(xs)}
 
 
+def _preset_name(summary: dict, default: str) -> str:
+    """The preset a policy was trained with (its evaluation's ``train.preset``)."""
+    preset = (summary.get("train") or {}).get("preset")
+    return str(preset["name"]) if isinstance(preset, dict) and preset.get("name") else default
+
+
 def table(rows: dict[str, dict]) -> str:
-    """Tables I and II as Markdown, one column per task."""
+    """Tables I and II as Markdown, one column per task (K and the preset in its head)."""
     names = list(rows)
+    heads = [f"{n} (K = {rows[n]['k']}, {rows[n]['preset']})" for n in names]
     f_pct = (lambda v: "-" if v is None else f"{100 * v:.1f} %")  # noqa: E731
     f_s = (lambda v: "-" if v is None else f"{v:.2f}")  # noqa: E731
-    head = "| | " + " | ".join(names) + " |\n|---|" + "---|" * len(names) + "\n"
+    head = "| | " + " | ".join(heads) + " |\n|---|" + "---|" * len(names) + "\n"
     out = ["Table I: success rate (K policies, roll-out on; constraint planner)\n", head]
     for k in ("max", "median", "mean", "min"):
         out.append(f"| policies {k} | " + " | ".join(
@@ -175,6 +199,8 @@ def main(argv: list[str] | None = None) -> int:
                    "[default: build/<task>/policy-seed<s>-<preset>]")
     p.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--kept-only", action="store_true", help="only the evaluations and planner "
+                   "runs already under --out (train, evaluate and plan nothing)")
     args = p.parse_args(argv)
     if args.k < 1 or args.trials < 1:
         p.error("--k and --trials must be at least 1")
@@ -186,13 +212,15 @@ def main(argv: list[str] | None = None) -> int:
         out = args.out / task.stem
         pols = policy_runs(task, args, out)
         planner = planner_run(task, args, out) if args.planner else {}
+        presets = sorted({_preset_name(s, args.preset) for s in pols}) or [args.preset]
         rows[task.stem] = {
-            "k": args.k, "trials": args.trials, "preset": args.preset,
+            "k": len(pols), "trials": args.trials, "preset": ", ".join(presets),
             "success": _stats([s["success_rate"] for s in pols]),
             "execution_time_s": _stats([s["time_s"]["mean"] for s in pols]),
             "back_and_forth_per_episode": statistics.fmean(
-                s["back_and_forth_per_episode"] for s in pols),
-            "train_s": _stats([s["train"]["data_s"] + s["train"]["train_s"] for s in pols]),
+                s["back_and_forth_per_episode"] for s in pols) if pols else None,
+            "train_s": _stats([s["train"]["data_s"] + s["train"]["train_s"] for s in pols
+                               if "train" in s]),
             "policies": pols, "planner": planner,
         }
     merged_path = args.out / "tables.json"   # earlier runs' tasks stay in it

@@ -68,7 +68,9 @@ def train(
                      ] = False,
     preset: Annotated[str | None, typer.Option(
         help="Named settings: 'paper' (§V-A as written: 10^4 episodes of <= 1000 decisions, "
-        "repeats 0-10, N_r 20, gamma 0.95, Adam 1e-4, batch 320, 100 epochs) or 'quick'. "
+        "repeats 0-10, N_r 20, gamma 0.95, Adam 1e-4, batch 320, 100 epochs), 'quick', or "
+        "'bench' (quick with 1000 episodes of <= 30 decisions, repeats 0-5, 150 epochs: "
+        "for the benchmarks' chains of 4-6 switches). "
         "Values the task file's learning: block sets explicitly win.")] = None,
     seed: Annotated[int | None, typer.Option(help="Seed of targets, data and network "
                                              "[default: learning.seed].")] = None,

@@ -26,7 +26,7 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
             "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
     assert tables.main(argv) == 0
     first = capsys.readouterr()
-    assert "Table I" in first.out and "Table II" in first.out and "| lever |" in first.out
+    assert "Table I" in first.out and "Table II" in first.out and "| lever (K = 1, quick) |" in first.out
     res = json.loads((tmp_path / "out" / "tables.json").read_text())["lever"]
     assert res["k"] == 1 and len(res["policies"]) == 1
     pol = json.loads((tmp_path / "out" / "lever" / "policy-seed0.json").read_text())
@@ -42,3 +42,14 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
     assert time.perf_counter() - t0 < 20
     assert "evaluation kept" in second.err and "1 trials kept" in second.err
     assert json.loads((tmp_path / "out" / "lever" / "policy-seed0.json").read_text()) == pol
+    # --kept-only builds the same tables from the files alone; a seed with no file is left out
+    assert tables.main([*argv, "--kept-only", "--k", "2"]) == 0
+    third = capsys.readouterr()
+    assert "policy seed 1: no evaluation" in third.err and "planner: kept" in third.err
+    assert "| lever (K = 1, quick) |" in third.out
+    assert json.loads((tmp_path / "out" / "tables.json").read_text())["lever"]["success"] == \
+        res["success"]
+    empty = tmp_path / "empty"
+    assert tables.main([*argv, "--kept-only", "--out", str(empty)]) == 0
+    fourth = capsys.readouterr()
+    assert "| lever (K = 0, quick) |" in fourth.out

@@ -9,7 +9,7 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from reactdsl.cli import app
-from reactdsl.learn.presets import PAPER, PRESETS, QUICK
+from reactdsl.learn.presets import BENCH, PAPER, PRESETS, QUICK
 from reactdsl.spec import load_task
 from reactdsl.spec.learning import LearningSpec
 
@@ -27,6 +27,15 @@ def test_paper_preset_is_section_v_a() -> None:
     assert (d.episodes, d.max_steps, list(d.repeat), d.gamma, d.learning_rate, d.batch_size,
             d.epochs, d.decision_hz) == (10_000, 1000, [0, 10], 0.95, 1e-4, 320, 100, 1.0)
     assert PRESETS["quick"] is QUICK and QUICK.name == "quick"
+
+
+def test_bench_preset_runs_cover_a_mode_switch() -> None:
+    # a switch from a random state of its source mode takes 3-5 decisions on dual and pr2
+    # (docs/results.md, issue 11): the longest run of one action must cover it
+    assert PRESETS["bench"] is BENCH and BENCH.name == "bench"
+    assert 1 + BENCH.repeat[1] >= 5 and BENCH.max_steps >= 5 * (1 + BENCH.repeat[1])
+    assert (BENCH.batch_size, BENCH.learning_rate, BENCH.random_targets) == \
+        (QUICK.batch_size, QUICK.learning_rate, QUICK.random_targets)
 
 
 def test_values_the_task_file_sets_win_over_the_preset() -> None:
