@@ -26,7 +26,8 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
             "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
     assert tables.main(argv) == 0
     first = capsys.readouterr()
-    assert "Table I" in first.out and "Table II" in first.out and "| lever (K = 1, quick) |" in first.out
+    assert "Table I" in first.out and "Table II" in first.out
+    assert "| lever (K = 1, quick) |" in first.out
     res = json.loads((tmp_path / "out" / "tables.json").read_text())["lever"]
     assert res["k"] == 1 and len(res["policies"]) == 1
     pol = json.loads((tmp_path / "out" / "lever" / "policy-seed0.json").read_text())
