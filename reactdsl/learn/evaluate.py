@@ -68,8 +68,10 @@ class Evaluation:
         """Failed trials that ended with the controller at rest, and the bodies, limits and
         rows that held them, most frequent first (each counted once per trial)."""
         stalls = [r.extra["stall"] for r in self.trials if r.extra and "stall" in r.extra]
+        # each blocker once per trial, in the diagnosis's order (a set's order would follow
+        # the process's string hashing, so ties between blockers came out in any order)
         held = Counter(k for s in stalls
-                       for k in {f"{b['kind']} {b['name']}" for b in s["blockers"]})
+                       for k in dict.fromkeys(f"{b['kind']} {b['name']}" for b in s["blockers"]))
         return {"stalled_trials": len(stalls),
                 "stalled_by": [{"blocker": k, "trials": n} for k, n in held.most_common(5)]}
 
