@@ -48,11 +48,13 @@ def lever_run(lever_compiled):
     grasp = next(i for i, m in enumerate(lever_compiled.graph.modes) if m.grasps())
     seq = [grasp] * 3 + [labels.index("lever=open")] * 3
     start = env.sampler.sample(np.random.default_rng([0, 0]))
-    for trial in range(20):  # the first trial whose sphere the protocol places (not all are)
+    for trial in range(40):
+        # the first trial whose sphere the protocol places (it refuses some) and that still
+        # grasps the lever, so the run shows both
         res = run_episode(env, Scripted(len(env.actions), seq), start=start, record=True,
                           probes=probes_for(DisturbSpec("obstacle"), 0, trial, 5.0,
                                             series=True))
-        if res.extra.get("added_obstacles"):
+        if res.extra.get("added_obstacles") and len(res.modes) >= 2:
             break
     return lever_compiled, env.actions, res, RunRecord.from_episode(lever_compiled,
                                                                     env.actions, res)
