@@ -149,14 +149,16 @@ def _route_blocked(model: pin.Model, data: pin.Data, q: np.ndarray, p: ForcedPat
         q[p.index] = qo
         pin.forwardKinematics(model, data, q)
         oj = data.oMi[p.joint]
-        for b, rel in swept:
-            pose = oj * rel
-            d = coal.distance(sphere, tf, b.shape,
-                              coal.Transform3s(pose.rotation, pose.translation), req,
-                              coal.DistanceResult())
-            if d < clearance:
-                return True
+        if any(_gap(sphere, tf, b.shape, oj * rel, req) < clearance for b, rel in swept):
+            return True
     return False
+
+
+def _gap(sphere: coal.Sphere, tf: coal.Transform3s, shape: coal.CollisionGeometry,
+         pose: pin.SE3, req: coal.DistanceRequest) -> float:
+    """Distance (m) between the sphere at ``tf`` and ``shape`` at ``pose``."""
+    return coal.distance(sphere, tf, shape, coal.Transform3s(pose.rotation, pose.translation),
+                         req, coal.DistanceResult())
 
 
 def trace(env: TaskEnv, p: ForcedPath, route: np.ndarray) -> list[np.ndarray] | None:
@@ -201,13 +203,9 @@ def _route_blocked_traced(model: pin.Model, data: pin.Data, qs: list[np.ndarray]
               and b.moving_frame is None]
     for q in qs:
         pin.forwardKinematics(model, data, q)
-        for b in moving:
-            pose = data.oMi[b.joint] * b.placement
-            d = coal.distance(sphere, tf, b.shape,
-                              coal.Transform3s(pose.rotation, pose.translation), req,
-                              coal.DistanceResult())
-            if d < clearance:
-                return True
+        if any(_gap(sphere, tf, b.shape, data.oMi[b.joint] * b.placement, req) < clearance
+               for b in moving):
+            return True
     return False
 
 
