@@ -74,8 +74,6 @@ from .blocks import (
     SoftTarget,
     Stack,
 )
-from .blocks.governor import GOVERNOR_STEP
-from .blocks.hard_rows import GOVERNOR_HORIZON
 from .capacity import NullSpace
 from .collision import CollisionRows
 from .drift_observer import DriftObserver
@@ -88,7 +86,7 @@ from .rows import ModeRows
 from .step_plan import StepPlan, StepPlans
 from .targets import Target
 
-__all__ = ["GOVERNOR_HORIZON", "GOVERNOR_STEP", "Controller", "StepResult"]
+__all__ = ["Controller", "StepResult"]
 
 
 @dataclass

@@ -28,7 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .blocks.stack import Rows
+from .blocks.stack import Rows, stacked
 from .qp.interface import QPSolver
 from .qp.problem import QP
 
@@ -87,23 +87,16 @@ class Fallback:
                 return Braking(sol[0], tier.status, sol[1])
         return Braking(np.clip(-qd / self.tau, lb, ub), "clipped", "none")
 
-    def _stacked(self, groups: Mapping[str, Rows], names: tuple[str, ...]) -> Rows:
-        parts = [groups[k] for k in names if k in groups and len(groups[k].rhs)]
-        if not parts:
-            return Rows(np.zeros((0, self.n)), np.zeros(0))
-        return Rows(np.concatenate([p.rows for p in parts]),
-                    np.concatenate([p.rhs for p in parts]))
-
     def _solve(self, qd, lo, hi, tier: Tier, groups: Mapping[str, Rows]
                ) -> tuple[np.ndarray, str] | None:
-        soft_rows, soft_rhs = self._stacked(groups, tier.soft)
+        soft_rows, soft_rhs = stacked(groups, tier.soft, self.n)
         n, k = self.n, len(soft_rows)
         h = np.zeros((n + k, n + k))
         h[np.arange(n), np.arange(n)] = 2 * (self.w_acc + self.w_zero)
         h[np.arange(n, n + k), np.arange(n, n + k)] = 2 * BRAKE_SLACK_WEIGHT
         grad = np.concatenate([2 * self.w_zero * qd / self.tau, np.zeros(k)])
-        a_rows, a_rhs = self._stacked(groups, tier.hard)
-        ls_rows, ls_rhs = self._stacked(groups, tier.least_squares)
+        a_rows, a_rhs = stacked(groups, tier.hard, self.n)
+        ls_rows, ls_rhs = stacked(groups, tier.least_squares, self.n)
         if len(ls_rows):
             h[:n, :n] += 2 * EQUALITY_WEIGHT * (ls_rows.T @ ls_rows)
             grad[:n] -= 2 * EQUALITY_WEIGHT * (ls_rows.T @ ls_rhs)

@@ -16,6 +16,7 @@ factorisation, ``qp.daqp``).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple, Protocol
 
@@ -79,18 +80,9 @@ class Stack:
     def add_gradient(self, g: np.ndarray) -> None:
         self.grad = g if self.grad is None else self.grad + g
 
-    def rows_of(self, name: str) -> Rows | None:
-        return self.groups.get(name)
-
-    def inequalities(self, names: tuple[str, ...] = INEQUALITY_ORDER) -> Rows:
-        """The inequality groups ``names`` stacked in that order."""
-        parts = [self.groups[k] for k in names if k in self.groups]
-        if not parts:
-            return Rows(np.zeros((0, self.n)), np.zeros(0))
-        if len(parts) == 1:
-            return parts[0]
-        return Rows(np.concatenate([p.rows for p in parts]),
-                    np.concatenate([p.rhs for p in parts]))
+    def inequalities(self) -> Rows:
+        """The hard inequality groups stacked in ``INEQUALITY_ORDER``."""
+        return stacked(self.groups, INEQUALITY_ORDER, self.n)
 
     def hessian(self) -> np.ndarray:
         """H of the cost parts (``plan.hessian`` when the plan keeps it)."""
@@ -137,6 +129,17 @@ class Stack:
     def hard_rows(self) -> int:
         """Rows held hard: equalities and the hard inequality groups."""
         return sum(len(r.rhs) for r in self.groups.values())
+
+
+def stacked(groups: Mapping[str, Rows], names: tuple[str, ...], n: int) -> Rows:
+    """The groups ``names`` (those present) stacked in that order, on n columns."""
+    parts = [groups[k] for k in names if k in groups]
+    if not parts:
+        return Rows(np.zeros((0, n)), np.zeros(0))
+    if len(parts) == 1:
+        return parts[0]
+    return Rows(np.concatenate([p.rows for p in parts]),
+                np.concatenate([p.rhs for p in parts]))
 
 
 class Block(Protocol):

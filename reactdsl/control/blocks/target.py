@@ -46,5 +46,3 @@ class SoftTarget:
                 stack.add_gradient(-(2 * w * (m_rows.T @ m_rhs)))
                 stack.least_squares.append((m_rows, w))
             stack.target_rows = len(plan.t_eq) + plan.k
-        if stack.slack_rows is None and plan.k:
-            raise AssertionError("a plan with slacks needs target rows")

@@ -15,8 +15,7 @@ int rd_select(int K, int nv, const double *d, const double *jd, const double *dd
         if (cap) s = cap[k];
         else for (int i = 0; i < nv; ++i) s += fabs(row[i]) * accel[i];
         double a = rd_mx(fraction * s, min_braking);
-        double v = rd_mx(-dd[k], 0.0);
-        if (d[k] - margin < zone + v * (v / (2.0 * a) + horizon)) {
+        if (rd_row_active(d[k], dd[k], a, margin, zone, horizon)) {
             keep[n] = k;
             a_out[n] = a;
             ++n;

@@ -109,13 +109,6 @@ static void project2(int n, int r, const double *V, const double *wa, const doub
     }
 }
 
-/* rd_select's test of row k with the design deceleration from capacity `cap`. */
-static int is_active(const rd_activation *act, int k, double cap) {
-    double a = rd_mx(act->fraction * cap, act->min_braking);
-    double v = rd_mx(-act->dd[k], 0.0);
-    return act->d[k] - act->margin < act->zone + v * (v / (2.0 * a) + act->horizon);
-}
-
 /* rd_capacity with the projector in a low-rank form (project: r > 0 the row space V,
    r < 0 a null-space basis; the same candidates and formulas, other rounding). The third
    candidate's product P (P js) is P js itself (P is a projector: P^2 = P), so it is not
@@ -147,7 +140,9 @@ void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *
                 value += js[i] * pj[i];
             }
             double lower = reach > 1e-12 ? rd_mx(0.0, value / reach) : 0.0;
-            if (!is_active(act, k, lower)) {
+            double a = rd_mx(act->fraction * lower, act->min_braking);
+            if (!rd_row_active(act->d[k], act->dd[k], a, act->margin, act->zone,
+                               act->horizon)) {
                 out[k] = lower;
                 continue;
             }

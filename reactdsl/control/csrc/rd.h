@@ -14,6 +14,15 @@
 static inline double rd_mx(double a, double b) { return (a > b || a != a) ? a : b; }
 static inline double rd_mn(double a, double b) { return (a < b || a != a) ? a : b; }
 
+/* rd_select's test (barrier.py, BrakingBarrier._active): a collision row at distance d with
+   d-dot dd and design deceleration a is active when d - margin < zone + v (v / (2 a) +
+   horizon), v = max(-dd, 0). */
+static inline int rd_row_active(double d, double dd, double a, double margin, double zone,
+                                double horizon) {
+    double v = rd_mx(-dd, 0.0);
+    return d - margin < zone + v * (v / (2.0 * a) + horizon);
+}
+
 static inline void rd_cross(const double *a, const double *b, double *out) {
     out[0] = a[1] * b[2] - a[2] * b[1];
     out[1] = a[2] * b[0] - a[0] * b[2];
