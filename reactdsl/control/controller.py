@@ -35,7 +35,8 @@ fails, the controller brakes (``fallback.py``): a QP with the equality rows of �
 hard (so a held object stays held) and the collision and inequality rows soft (solver
 ``auto``: DAQP, then PIQP — PIQP alone reported some feasible held-cube QPs infeasible); if
 that fails, the equality rows become least squares within the box; only if no solver
-answers, q̈ = clip(−q̇/τ) within the box. It never returns NaN and reports what happened.
+answers, q̈ = clip(−q̇/τ) within the box. The steps of the next ``fallback.BRAKE_HOLD_S``
+brake as well, without trying the main QP. It never returns NaN and reports what happened.
 
 The QP is put together from row blocks (``blocks``: one unit each for σ's rows, the joint
 box, the governor, the collision barrier, the regularisation and the soft target, each
@@ -77,7 +78,7 @@ from .blocks import (
 from .capacity import NullSpace
 from .collision import CollisionRows
 from .drift_observer import DriftObserver
-from .fallback import Fallback
+from .fallback import BRAKE_HOLD_S, Fallback
 from .limits import AccelerationBounds
 from .midpoint import Midpoint
 from .native_core import NativeCore, NativeUnavailable
@@ -127,6 +128,9 @@ class Controller:
         self.solver = make_solver(solver or spec.solver)
         self.fallback = Fallback(self.nq, self.w_acc, self.w_zero, self.tau, self.bounds.accel,
                                  make_solver("auto"))
+        self.brake_hold = max(0, round(BRAKE_HOLD_S / self.dt))
+        """Steps that brake after a failed main QP without trying it (``fallback``)."""
+        self._brake_left = 0
         self.null_space = NullSpace(self.bounds.accel)
         self.midpoint = Midpoint(self.dt, self.null_space)
         spec_c = compiled.task.collision
@@ -189,6 +193,7 @@ class Controller:
         steps depend on the state alone, not on what ran before (measured: without the last
         two, the same episode differed by ~1e-31 in q̇ after one decision, then by more)."""
         self.midpoint.reset()
+        self._brake_left = 0
         self.observer.reset()
         self.null_space.reset()
         self.solver.reset()
@@ -226,13 +231,16 @@ class Controller:
 
     def _step(self, mode: int, target: Target, q: np.ndarray, qd: np.ndarray, t: float
               ) -> StepResult:
+        holding = self._brake_left > 0 and self.midpoint.follows(t)
         stack = self.last_stack = self.stack(mode, target, q, qd, t)
-        sol = self.solver.solve(stack.qp())
-        if sol.ok:
+        sol = None if holding else self.solver.solve(stack.qp())
+        if sol is not None and sol.ok:
             qdd, status, backend = sol.x[:self.nq].copy(), "solved", sol.backend
+            self._brake_left = 0
         else:
             assert stack.lb is not None and stack.ub is not None
             qdd, status, backend = self.fallback.brake(qd, stack.lb, stack.ub, stack.groups)
+            self._brake_left = self._brake_left - 1 if holding else self.brake_hold
         self.collision_block.predicted(qdd)
         coll = stack.groups.get("collision")
         return StepResult(qdd, status, backend, stack.hard_rows, stack.target_rows,

@@ -16,6 +16,14 @@ The tiers are tried in order; the first one solved gives q̈. Every tier minimis
    by 0.55 rad, and the soft collision rows let it penetrate by 12 cm.
 3. ``clipped``: q̈ = clip(−q̇/τ, lb, ub), only if no solver answered at all.
 
+A failed main QP starts a braking spell: the next ``BRAKE_HOLD_S`` of steps brake too,
+without trying the main QP (``Controller``; the C core alike). Without it the steps
+alternated solved / braked, the target re-accelerated what the tier had just slowed, and
+the motion stayed at the box's edge until no q̈ in the box held σ's equalities (measured
+on the pr2 safety protocol, episode 31, door held: 18 alternating steps, then 40
+``relaxed`` ones, the grasp off by 3.1e-3; with the spell no ``relaxed`` step and
+4.5e-5).
+
 The tiers are a choice of which blocks' row groups stay hard, become least squares or turn
 soft (``TIERS``); the soft target is never part of them.
 """
@@ -34,6 +42,8 @@ from .qp.problem import QP
 
 BRAKE_SLACK_WEIGHT = 1e4
 """W: weight of the soft rows' slacks; violation only where unavoidable."""
+BRAKE_HOLD_S = 0.05
+"""How long (s) the steps after a failed main QP brake without trying it (10 at 200 Hz)."""
 EQUALITY_WEIGHT = 1e2
 """Weight of ‖A q̈ − b‖² in the relaxed tier: W/100, so a soft row given up costs a hundredth
 of what the equality it makes room for is off (collisions first, the grasp kept closely)."""

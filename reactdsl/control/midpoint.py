@@ -26,10 +26,15 @@ class Midpoint:
     def reset(self) -> None:
         self.last = None
 
+    def follows(self, t: float) -> bool:
+        """Whether a step at t continues the last one (no jump of the state)."""
+        last = self.last
+        return last is not None and 0.0 < t - last[0] <= 1.5 * self.dt
+
     def __call__(self, q: np.ndarray, qd: np.ndarray, t: float
                  ) -> tuple[np.ndarray, np.ndarray, float]:
         last = self.last
-        if last is None or not 0.0 < t - last[0] <= 1.5 * self.dt:
+        if last is None or not self.follows(t):
             qdd = np.zeros_like(qd)
             self.null_space.reset()            # a jump: P of this state, not a kept one
         else:

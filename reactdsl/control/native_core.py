@@ -92,7 +92,7 @@ _SETTINGS2 = ("gov_horizon gov_step obs_max_dt obs_max_corr obs_smooth brake_wei
 
 class CSettings(ctypes.Structure):
     _fields_ = ([("nq", _I)] + [(n, _D) for n in _SETTINGS] + [("refresh", _I)]
-                + [(n, _D) for n in _SETTINGS2] + [("fast", _I)])
+                + [(n, _D) for n in _SETTINGS2] + [("fast", _I), ("brake_hold", _I)])
 
 
 class CSpec(ctypes.Structure):
@@ -353,7 +353,7 @@ class NativeCore:
                      obs_max_corr=MAX_CORRECTION, obs_smooth=SMOOTHING,
                      brake_weight=BRAKE_SLACK_WEIGHT, equality_weight=EQUALITY_WEIGHT,
                      tol_p=tol.position, tol_v=tol.velocity, goal_tol=tol.position,
-                     fast=1)
+                     fast=1, brake_hold=ctl.brake_hold)
         spec = CSpec(s=s, n_modes=nm, fns=ctypes.addressof(fns), modes=ctypes.addressof(sigmas),
                     neighbours=self._arr(neighbours, np.uint8), box_table=self._arr(box),
                     accel=self._arr(b.accel), accel_ns=self._arr(ctl.null_space.accel),

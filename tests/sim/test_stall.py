@@ -86,7 +86,7 @@ def test_a_carried_cube_is_stopped_by_the_wall_of_the_bin_it_goes_into(tmp_path)
     hulls = all_pairs(c)
     owner = c.world.geometry_owner
     closest = np.inf
-    for _ in range(round(8.0 / sim.dt)):
+    for _ in range(round(10.0 / sim.dt)):   # at rest (|q̇| ≤ 1e-3) between 8 and 10 s
         sim.step(target)
         d = hulls.rows(sim.state.q, sim.state.qd, sim.state.t, sim.state.mode)[0]
         closest = min([closest] + [dk for (a, b), dk in zip(hulls.row_names(), d, strict=True)

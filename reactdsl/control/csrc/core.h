@@ -95,6 +95,7 @@ typedef struct {
     double tol_p, tol_v;                         /* controller tolerance (tracking.py) */
     double goal_tol;                             /* goal.py: position tolerance */
     int fast;                    /* 1: step.c's box bound and low-rank projector (0: as Python) */
+    int brake_hold;              /* Controller.brake_hold: steps of a braking spell */
 } rd_settings;
 
 /* The collision world: kinematics, geometry placements and distances. */
@@ -187,6 +188,7 @@ typedef struct {
     double *last_qdd;
     rd_nullspace ns;
     rd_observer obs;
+    int brake_left;                /* steps left of the braking spell (fallback.py) */
     int qp_n, qp_me, qp_mi;        /* the last main QP's size (rd_core_last_qp) */
     rd_qp main_qp, brake_qp;
     double *last_h;

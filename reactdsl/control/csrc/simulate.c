@@ -31,6 +31,7 @@ void rd_core_free(rd_core *c) {
 /* Forget what is carried from step to step (controller.Controller.reset). */
 void rd_core_reset(rd_core *c) {
     c->has_last = 0;
+    c->brake_left = 0;
     rd_observer_reset(&c->obs);
     rd_nullspace_reset(&c->ns);
     rd_qp_reset(&c->main_qp);

@@ -643,15 +643,19 @@ int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *
             if (!(H[i] == c->last_h[i])) { h_changed = 1; break; }
     }
     int status;
-    if (rd_qp_solve(qp, nx, me, mi, h_changed)) {
+    /* a braking spell (fallback.BRAKE_HOLD_S): the main QP not tried */
+    int holding = c->brake_left > 0 && !jump;
+    if (!holding && rd_qp_solve(qp, nx, me, mi, h_changed)) {
         memcpy(c->qdd, qp->x, sizeof(double) * n);
         status = 0;
         ev->qp_iterations += qp->iterations;
         memcpy(c->last_h, H, sizeof(double) * nx * nx);
         c->last_h_n = nx;
+        c->brake_left = 0;
     } else {
         c->last_h_n = -1;             /* the workspace is gone: set up afresh */
         status = brake_step(c, m, qd, n_gov, coll);
+        c->brake_left = holding ? c->brake_left - 1 : c->s.brake_hold;
     }
     if (coll) {
         /* the d-double-dot this solution predicts, for the observer */

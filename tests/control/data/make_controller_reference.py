@@ -12,8 +12,9 @@ The committed data were first recorded with the controller of commit e2a31b3, be
 speed-up (the per-(mode, target) plans of the QP), which matched them to ≤ 1e-11; they were
 re-recorded with commit
 e05bb93, whose results differ on purpose (braking capacities over the constrained motion,
-the braking barrier on hard inequality rows, the new fallback tiers), and again with 0122665
-(boxes rounded in the controller's model). Run it only to
+the braking barrier on hard inequality rows, the new fallback tiers), again with 0122665
+(boxes rounded in the controller's model), and with the braking spell after a failed main
+QP (``fallback.BRAKE_HOLD_S``). Run it only to
 re-record after an intended change of the controller's results:
 
     .venv/bin/python tests/control/data/make_controller_reference.py
