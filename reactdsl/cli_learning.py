@@ -86,6 +86,12 @@ PolicyOpt = Annotated[Path, typer.Option("--policy", "-p", help="Policy file wri
 RolloutOpt = Annotated[bool, typer.Option(
     "--rollout/--no-rollout", help="Roll out the top actions before deciding (the task's "
     "learning.rollout: top 4 actions x 4 decisions by default).")]
+RolloutActionsOpt = Annotated[int | None, typer.Option(
+    "--rollout-actions", min=1, help="Roll out this many top actions (k) instead of the "
+    "task's learning.rollout.actions.")]
+RolloutStepsOpt = Annotated[int | None, typer.Option(
+    "--rollout-steps", min=1, help="Roll each out for this many decisions (n) instead of the "
+    "task's learning.rollout.steps.")]
 
 
 @app.command()
@@ -156,6 +162,8 @@ def run(
     start: Annotated[Path | None, typer.Option(help="Start state file (YAML: mode, q, qd) "
                                                "instead of a random start.")] = None,
     rollout: RolloutOpt = True,
+    rollout_actions: RolloutActionsOpt = None,
+    rollout_steps: RolloutStepsOpt = None,
     trajectory: Annotated[Path | None, typer.Option(
         "--trajectory", "-t", help="Write the trajectory (t, q, qd, mode per control step) "
         "as .npz [default: <policy folder>/run-seed<N>.npz].")] = None,
@@ -192,8 +200,9 @@ def run(
         env = TaskEnv(compiled, actions=pol.actions)
         state = load_start(start, compiled) if start is not None else \
             env.sampler.sample(np.random.default_rng([seed, 0]))
-        decider = Decider(pol, env, RolloutConfig.from_spec(compiled.task.learning,
-                                                            enabled=rollout))
+        decider = Decider(pol, env, RolloutConfig.from_spec(
+            compiled.task.learning, enabled=rollout, actions=rollout_actions,
+            steps=rollout_steps))
         with err.status("running the episode", spinner="dots"):
             res = run_episode(env, decider, start=state, record=True,
                               probes=[Measure(series=True)])
@@ -209,7 +218,7 @@ def run(
                      [m.label for m in compiled.graph.modes],
                      f"{compiled.task.name}: {verdict} at t = {res.time_s:.1f} s", robot)
     out.print(f"{verdict} after {res.time_s:.1f} s simulated, {res.decisions} decisions"
-              f" (rollout {'on' if decider.config.enabled else 'off'}), "
+              f" (rollout {decider.config.describe()}), "
               f"{res.back_and_forth} back-and-forth switches", markup=False)
     out.print("modes: " + " -> ".join(res.modes), markup=False, soft_wrap=True)
     out.print("actions: " + ", ".join(pol.actions.label(a) for a in res.actions), markup=False,
@@ -273,6 +282,8 @@ def evaluate(
     seed: Annotated[int, typer.Option(help="Seed of the starts (trial i: rng([seed, i])).")
                     ] = 0,
     rollout: RolloutOpt = True,
+    rollout_actions: RolloutActionsOpt = None,
+    rollout_steps: RolloutStepsOpt = None,
     workers: Annotated[int | None, typer.Option(help="Worker processes [default: all "
                                                 "cores].")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="JSON report "
@@ -313,7 +324,8 @@ def evaluate(
     with _user_errors(file):
         Policy.load(policy)  # a bad policy file fails before the compile and the workers
     if disturb:
-        _evaluate_disturbed(file, policy, trials, seed, rollout, workers, output,
+        _evaluate_disturbed(file, policy, trials, seed, (rollout, rollout_actions,
+                                                         rollout_steps), workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,
                             html_failures, obstacle_placement.value.replace("-", "_"))
         return
@@ -323,7 +335,8 @@ def evaluate(
 
     with _user_errors(file):
         compiled = compile_task(file)
-        cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout)
+        cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout,
+                                      actions=rollout_actions, steps=rollout_steps)
         opts = None if html_failures is None else \
             [TrialOptions(None, 60.0, str(html_failures))] * trials
         ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers,
@@ -333,7 +346,7 @@ def evaluate(
     with _user_errors(file):
         atomic_write_text(path, json.dumps(ev.to_json(), indent=1) + "\n")
     table = Table(title=f"{compiled.task.name}: {s['trials']} random starts, rollout "
-                  f"{'on' if s['rollout'] else 'off'}", title_justify="left")
+                  f"{cfg.describe()}", title_justify="left")
     table.add_column("measure")
     table.add_column("value", justify="right")
     t = s["time_s"]
@@ -372,7 +385,8 @@ def convert_policy(
     out.print(f"wrote {path} (policy format 2)", markup=False)
 
 
-def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int, rollout: bool,
+def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int,
+                        rollout_opts: tuple[bool, int | None, int | None],
                         workers: int | None, output: Path | None, kinds: list[Disturb],
                         drop_after: float, obstacle_radius: float, pushes: int,
                         html_failures: Path | None,
@@ -384,7 +398,9 @@ def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int, rollou
 
     with _user_errors(file):
         compiled = compile_task(file)
-        cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout)
+        rollout, actions, steps = rollout_opts
+        cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout, actions=actions,
+                                      steps=steps)
         spec = DisturbSpec("none", drop_after, obstacle_radius, pushes, obstacle_placement)
         rep = run_protocol(file, policy, [k.value for k in kinds], trials=trials, seed=seed,
                            rollout=cfg, workers=workers, spec=spec, html_failures=html_failures,
@@ -393,7 +409,7 @@ def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int, rollou
     atomic_write_text(path, json.dumps(rep, indent=1) + "\n")
     runs = rep["summary"]
     table = Table(title=f"{compiled.task.name}: {trials} random starts, rollout "
-                  f"{'on' if cfg.enabled else 'off'}, same starts in every column, obstacle "
+                  f"{cfg.describe()}, same starts in every column, obstacle "
                   f"placement {spec.obstacle_placement.replace('_', '-')}",
                   title_justify="left")
     table.add_column("measure")

@@ -62,6 +62,21 @@ def test_evaluate_reports_json(trained: Path, tmp_path: Path) -> None:
     assert s["trials"] == 2 and 0.0 <= s["success_rate"] <= 1.0 and s["rollout"] is False
 
 
+def test_evaluate_takes_the_rollout_size_from_the_command_line(trained: Path,
+                                                              tmp_path: Path) -> None:
+    report = tmp_path / "e.json"
+    res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
+                              "--trials", "1", "--workers", "1", "--rollout-actions", "2",
+                              "--rollout-steps", "3", "-o", str(report)])
+    assert res.exit_code == 0, res.output
+    assert "top 2 x 3 decisions" in res.output
+    s = json.loads(report.read_text())["summary"]
+    assert s["rollout_config"] == {"enabled": True, "actions": 2, "steps": 3}
+    res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
+                              "--rollout-steps", "0"])
+    assert res.exit_code == 2
+
+
 def test_bad_policy_file_is_exit_2(tmp_path: Path) -> None:
     bad = tmp_path / "p.zip"
     bad.write_text("not a zip")

@@ -174,7 +174,8 @@ def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: i
                     results.append(res)
                     advance(res)
     return Evaluation(results, rollout.enabled, seed,
-                      time.perf_counter() - t0, n_workers, str(policy), str(task))
+                      time.perf_counter() - t0, n_workers, str(policy), str(task),
+                      {"rollout_config": rollout.to_json()})
 
 
 class _progress:

@@ -39,10 +39,20 @@ class RolloutConfig:
     gamma: float = 0.95
 
     @classmethod
-    def from_spec(cls, learning: LearningSpec, *, enabled: bool = True) -> RolloutConfig:
-        """The task's ``learning.rollout`` and γ; ``enabled=False`` turns it off."""
+    def from_spec(cls, learning: LearningSpec, *, enabled: bool = True,
+                  actions: int | None = None, steps: int | None = None) -> RolloutConfig:
+        """The task's ``learning.rollout`` and γ; ``enabled=False`` turns it off; ``actions``,
+        ``steps``: override the task's k and n (None: the task's)."""
         r = learning.rollout
-        return cls(enabled and r.enabled, r.actions, r.steps, learning.gamma)
+        return cls(enabled and r.enabled, r.actions if actions is None else actions,
+                   r.steps if steps is None else steps, learning.gamma)
+
+    def describe(self) -> str:
+        """'on (top 4 x 4 decisions)' or 'off'."""
+        return f"on (top {self.actions} x {self.steps} decisions)" if self.enabled else "off"
+
+    def to_json(self) -> dict:
+        return {"enabled": self.enabled, "actions": self.actions, "steps": self.steps}
 
 
 @dataclass

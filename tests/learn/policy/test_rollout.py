@@ -61,3 +61,14 @@ def test_back_and_forth_counts_a_b_a() -> None:
     assert back_and_forth([1, 2, 1, 2, 2, 3]) == 2
     assert back_and_forth([1, 1, 1]) == 0
     assert back_and_forth([]) == 0
+
+
+def test_rollout_config_overrides_the_tasks_size_only_where_given(held_env) -> None:
+    env, _, _ = held_env
+    learning = env.compiled.task.learning
+    task = RolloutConfig.from_spec(learning)
+    assert (task.actions, task.steps) == (learning.rollout.actions, learning.rollout.steps)
+    cfg = RolloutConfig.from_spec(learning, actions=8)
+    assert (cfg.actions, cfg.steps, cfg.gamma) == (8, learning.rollout.steps, learning.gamma)
+    assert RolloutConfig.from_spec(learning, enabled=False, steps=2).describe() == "off"
+    assert cfg.describe() == f"on (top 8 x {learning.rollout.steps} decisions)"
