@@ -1,7 +1,10 @@
 """Valid random start states for episodes: in the task's start mode (evaluation, run) or in a
 uniformly chosen mode (offline data, so that every situation — a dropped part included — is
 covered; paper §V-A). Collision-checked on the links' convex hulls (``sim.safety.all_pairs``)
-with the task's margin."""
+with the task's margin, and on the controller's own model (the fitted capsules, which
+contain the hulls): a state where two of its shapes overlap is refused too. The controller
+would start with collision rows it cannot meet (measured: 1 of 30 dual starts, the right
+hand's capsule 11 mm into a wall whose hull distance was above the margin)."""
 
 from __future__ import annotations
 
@@ -10,6 +13,7 @@ from collections import Counter
 import numpy as np
 
 from ..compiler import CompiledTask
+from ..control.collision import CollisionRows
 from ..errors import ReactdslError
 from ..sim.random_states import StateSampler
 from ..sim.safety import all_pairs
@@ -30,6 +34,9 @@ class StartSampler:
         checker = all_pairs(compiled)
         owner = compiled.world.geometry_owner
         margin = compiled.task.collision.margin
+        # the controller's model, rows only for pairs that overlap (d < 0 < margin)
+        model = CollisionRows(compiled.world, compiled.collisions, compiled.graph, -1e-3,
+                              0.0)
         # body pairs below the margin in the candidates of the mode being sampled: what a
         # NoValidState names (the candidates reaching this met the constraints and limits)
         self._tally: Counter[tuple[str, str]] = Counter()
@@ -40,13 +47,17 @@ class StartSampler:
             d = checker.rows(q, np.zeros_like(q), t, mode)[0]
             if not len(d):
                 return np.inf
-            dmin = float(d.min())
+            dmin, names = float(d.min()), checker.row_names()
+            if dmin >= margin:
+                overlap = model.rows(q, np.zeros_like(q), t, mode)[0]
+                if len(overlap):
+                    d, names, dmin = overlap, model.row_names(), float(overlap.min())
             if mode == self._mode:
                 self._feasible += 1
                 if dmin < margin:
                     self._tally.update({tuple(sorted((owner.get(a, a), owner.get(b, b))))
-                                        for (a, b), dk in zip(checker.row_names(), d,
-                                                              strict=True) if dk < margin})
+                                        for (a, b), dk in zip(names, d, strict=True)
+                                        if dk < margin})
             return dmin
 
         self.sampler = StateSampler(compiled, min_distance=min_distance, collisions=checker)

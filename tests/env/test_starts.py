@@ -1,6 +1,9 @@
-"""Random starts in any mode skip the modes that have no valid state, reproducibly."""
+"""Random starts in any mode skip the modes that have no valid state, reproducibly; a start
+clear on the hulls but overlapping in the controller's model is refused."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -48,3 +51,15 @@ def test_no_valid_start_names_the_colliding_pair(tmp_path, monkeypatch) -> None:
     msg = str(info.value)
     assert msg.startswith("no valid state of mode 'box=on_table' in 100 tries: ")
     assert "most often: box x post (" in msg and "'reactdsl check'" in msg
+
+
+def test_a_start_overlapping_in_the_controllers_model_is_refused(tmp_path) -> None:
+    """dual, trial 3 of the seed-0 starts: the hulls were above the margin while the right
+    hand's capsule was 11 mm into a wall (the controller would start inside its own rows)."""
+    from reactdsl.compiler import compile_task
+    from reactdsl.control.collision import CollisionRows
+
+    c = compile_task(Path(__file__).resolve().parents[2] / "tasks" / "dual.yaml", tmp_path)
+    model = CollisionRows(c.world, c.collisions, c.graph, -1e-3, 0.0)
+    state = StartSampler(c).sample(np.random.default_rng([0, 3]))
+    assert len(model.rows(state.q, np.zeros_like(state.q), state.t, state.mode)[0]) == 0
