@@ -111,8 +111,8 @@ def episode(compiled, controller, seconds: float, seed: int, native: bool = Fals
 def load_baseline(folder: Path) -> type:
     """The ``Controller`` of another checkout's ``reactdsl/control`` folder, imported as the
     package ``reactdsl._baseline_control`` (its relative imports of the rest of reactdsl
-    resolve to this checkout); its controller module is given this checkout's target classes,
-    so that both controllers take the same target objects."""
+    resolve to this checkout); its ``targets`` module is this checkout's, so that every
+    baseline module (the controller, its step plans) takes the same target objects."""
     name = "reactdsl._baseline_control"
     if name not in sys.modules:
         spec = importlib.util.spec_from_file_location(
@@ -120,10 +120,9 @@ def load_baseline(folder: Path) -> type:
         assert spec is not None and spec.loader is not None
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
+        sys.modules[f"{name}.targets"] = target_classes
         spec.loader.exec_module(module)
-    ctl = importlib.import_module(f"{name}.controller")
-    ctl.ModeTarget, ctl.ConfigTarget = target_classes.ModeTarget, target_classes.ConfigTarget
-    return ctl.Controller
+    return importlib.import_module(f"{name}.controller").Controller
 
 
 def bench(name: str, seconds: float, out: Path, baseline: type | None = None,

@@ -6,13 +6,17 @@ import json
 from contextlib import contextmanager
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
 
 from .cli import EXIT_INVALID, app, err, out, output_folder, user_errors
 from .files import atomic_write_text
+
+if TYPE_CHECKING:
+    from .compiler import CompiledTask
+    from .learn.policy import RolloutConfig
 
 
 class Executor(StrEnum):
@@ -319,24 +323,23 @@ def evaluate(
     if policy is None:
         err.print("error: give --policy FILE (or --planner)", markup=False)
         raise typer.Exit(EXIT_INVALID)
+    from .compiler import compile_task
     from .learn.policy import Policy, RolloutConfig
 
     with _user_errors(file):
         Policy.load(policy)  # a bad policy file fails before the compile and the workers
+        compiled = compile_task(file)
+        cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout,
+                                      actions=rollout_actions, steps=rollout_steps)
     if disturb:
-        _evaluate_disturbed(file, policy, trials, seed, (rollout, rollout_actions,
-                                                         rollout_steps), workers, output,
+        _evaluate_disturbed(file, compiled, policy, trials, seed, rollout, cfg, workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,
                             html_failures, obstacle_placement.value.replace("-", "_"))
         return
-    from .compiler import compile_task
     from .learn.evaluate import TrialOptions
     from .learn.evaluate import evaluate as run_evaluate
 
     with _user_errors(file):
-        compiled = compile_task(file)
-        cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout,
-                                      actions=rollout_actions, steps=rollout_steps)
         opts = None if html_failures is None else \
             [TrialOptions(None, 60.0, str(html_failures))] * trials
         ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers,
@@ -385,22 +388,17 @@ def convert_policy(
     out.print(f"wrote {path} (policy format 2)", markup=False)
 
 
-def _evaluate_disturbed(file: Path, policy: Path, trials: int, seed: int,
-                        rollout_opts: tuple[bool, int | None, int | None],
-                        workers: int | None, output: Path | None, kinds: list[Disturb],
-                        drop_after: float, obstacle_radius: float, pushes: int,
-                        html_failures: Path | None,
+def _evaluate_disturbed(file: Path, compiled: CompiledTask, policy: Path, trials: int,
+                        seed: int, rollout: bool, cfg: RolloutConfig, workers: int | None,
+                        output: Path | None, kinds: list[Disturb], drop_after: float,
+                        obstacle_radius: float, pushes: int, html_failures: Path | None,
                         obstacle_placement: str = "clear_path") -> None:
-    from .compiler import compile_task
+    """The reactivity protocol; ``rollout``: the command's flag (names the report), ``cfg``:
+    the roll-out it runs with."""
     from .learn.disturb import DisturbSpec
     from .learn.disturb.protocol import run_protocol
-    from .learn.policy import RolloutConfig
 
     with _user_errors(file):
-        compiled = compile_task(file)
-        rollout, actions, steps = rollout_opts
-        cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout, actions=actions,
-                                      steps=steps)
         spec = DisturbSpec("none", drop_after, obstacle_radius, pushes, obstacle_placement)
         rep = run_protocol(file, policy, [k.value for k in kinds], trials=trials, seed=seed,
                            rollout=cfg, workers=workers, spec=spec, html_failures=html_failures,

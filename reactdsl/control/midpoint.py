@@ -33,11 +33,10 @@ class Midpoint:
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, t: float
                  ) -> tuple[np.ndarray, np.ndarray, float]:
-        last = self.last
-        if last is None or not self.follows(t):
+        if not self.follows(t):
             qdd = np.zeros_like(qd)
             self.null_space.reset()            # a jump: P of this state, not a kept one
         else:
-            qdd = last[1]
+            qdd = self.last[1]
         h = 0.5 * self.dt
         return q + h * qd + 0.5 * h * h * qdd, qd + h * qdd, t + h
