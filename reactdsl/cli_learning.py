@@ -35,6 +35,11 @@ class ObstaclePlacement(StrEnum):
     ahead = "ahead"
 
 
+class ActionMaskChoice(StrEnum):
+    none = "none"
+    reachable = "reachable"
+
+
 class Meshes(StrEnum):
     collision = "collision"
     visual = "visual"
@@ -125,6 +130,10 @@ def train(
     episodes: Annotated[int | None, typer.Option(help="Override the number of data "
                                                  "episodes.")] = None,
     epochs: Annotated[int | None, typer.Option(help="Override the number of epochs.")] = None,
+    action_mask: Annotated[ActionMaskChoice | None, typer.Option(
+        help="Override learning.action_mask: 'reachable' offers in each mode only its own "
+        "switch, those to its neighbours and the random targets; 'none' every action (the "
+        "paper). A masked run's default folder ends in -masked.")] = None,
     tensorboard: Annotated[bool | None, typer.Option(
         "--tensorboard/--no-tensorboard", help="TensorBoard event files in logs/ [default: "
         "when tensorboard is installed].")] = None,
@@ -145,7 +154,9 @@ def train(
                   f"{', '.join(sorted(PRESETS))}", markup=False)
         raise typer.Exit(EXIT_INVALID)
     chosen = PRESETS[name] if name else Preset()
-    overrides = {k: v for k, v in (("episodes", episodes), ("epochs", epochs)) if v is not None}
+    overrides = {k: v for k, v in (("episodes", episodes), ("epochs", epochs),
+                                   ("action_mask", action_mask and action_mask.value))
+                 if v is not None}
     output_folder("--output", output)
     _run_folder(output)
     with _user_errors(file):

@@ -41,6 +41,28 @@ def test_train_writes_a_policy_and_resumes(trained: Path) -> None:
     assert info["data_s"] <= resumed["data_s"] < info["data_s"] + 1.0
 
 
+def test_train_with_the_reachable_mask_stores_it_and_evaluate_applies_it(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from reactdsl.learn.policy import Policy
+
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, ["train", LEVER, "--quick", "--episodes", "3", "--epochs", "1",
+                              "--workers", "1", "--action-mask", "reachable",
+                              "--no-tensorboard"])
+    assert res.exit_code == 0, res.output
+    run = tmp_path / "build" / "lever" / "policy-seed0-quick-masked"   # not the unmasked one
+    policy = Policy.load(run / "policy.zip")
+    assert policy.actions.mask is not None and policy.training["action_mask"] == "reachable"
+    report = tmp_path / "e.json"
+    res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(run / "policy.zip"),
+                              "--trials", "2", "--no-rollout", "--workers", "1",
+                              "-o", str(report)])
+    assert res.exit_code == 0, res.output
+    assert json.loads(report.read_text())["trials"]
+    bad = runner.invoke(app, ["train", LEVER, "--quick", "--action-mask", "some"])
+    assert bad.exit_code == 2 and "action-mask" in bad.output
+
+
 def test_run_writes_trajectory_and_picture(trained: Path, tmp_path: Path) -> None:
     traj = tmp_path / "t.npz"
     res = runner.invoke(app, ["run", LEVER, "--policy", str(trained / "policy.zip"),

@@ -24,6 +24,7 @@ import numpy as np
 from ..compiler import CompiledTask
 from ..control.targets import ConfigTarget, ModeTarget, Target
 from ..sim.safety import random_targets
+from .action_mask import MASKS, ActionMask
 
 
 @dataclass(frozen=True)
@@ -34,14 +35,24 @@ class ActionSet:
     """Label of each mode, in mode-index order (action a < |Σ| switches to mode a)."""
     configs: np.ndarray
     """(N_r, nq) random target configurations q'_i (rad or m)."""
+    mask: ActionMask | None = None
+    """The actions each tracked mode allows (``action_mask``); None: all, as in the paper."""
 
     @classmethod
-    def from_task(cls, compiled: CompiledTask, seed: int, n_random: int | None = None
-                  ) -> ActionSet:
+    def from_task(cls, compiled: CompiledTask, seed: int, n_random: int | None = None,
+                  mask: str | None = None) -> ActionSet:
+        """``mask``: ``none`` or ``reachable`` (``action_mask``); None: the task's
+        ``learning.action_mask``."""
         n = compiled.task.controller.random_targets if n_random is None else n_random
+        kind = compiled.task.learning.action_mask if mask is None else mask
+        if kind not in MASKS:
+            raise ValueError(f"unknown action mask {kind!r}; expected one of {', '.join(MASKS)}")
         configs = random_targets(compiled, n, np.random.default_rng([seed, 0x7A2]))
-        return cls(tuple(m.label for m in compiled.graph.modes),
-                   np.array(configs, dtype=float).reshape(n, compiled.world.nq))
+        graph = compiled.graph
+        allowed = (ActionMask.reachable([graph.neighbours(m.index) for m in graph.modes], n)
+                   if kind == "reachable" else None)
+        return cls(tuple(m.label for m in graph.modes),
+                   np.array(configs, dtype=float).reshape(n, compiled.world.nq), allowed)
 
     @property
     def n_modes(self) -> int:
@@ -62,9 +73,25 @@ class ActionSet:
         a = int(action)
         return f"to {self.modes[a]}" if a < self.n_modes else f"to q'{a - self.n_modes}"
 
+    def allowed(self, obs: np.ndarray) -> np.ndarray:
+        """(n_actions,) or (B, n_actions) bool: the actions allowed from ``obs``'s mode."""
+        obs = np.asarray(obs)
+        if self.mask is None:
+            return np.ones(obs.shape[:-1] + (len(self),), dtype=bool)
+        return self.mask.of_obs(obs)
+
+    def allowed_in(self, mode: int) -> np.ndarray:
+        """The indices of the actions allowed from tracked mode ``mode``."""
+        if self.mask is None:
+            return np.arange(len(self))
+        return np.flatnonzero(self.mask.allowed[mode])
+
     def to_json(self) -> dict:
         out = {"modes": list(self.modes), "configs": self.configs.tolist()}
-        # the width of an empty target list (data identities of other sets stay as they were)
+        # keys only where they say something: data identities of older sets stay as they were
+        if self.mask is not None:
+            out["mask"] = self.mask.to_json()
+        # the width of an empty target list
         return out if len(self.configs) else out | {"coordinates": int(self.configs.shape[1])}
 
     @classmethod
@@ -72,5 +99,8 @@ class ActionSet:
         configs = np.asarray(data["configs"], dtype=float)
         # ``random_targets: 0`` stores [], whose width only "coordinates" gives
         width = int(data.get("coordinates", -1)) if not len(configs) else -1
-        return cls(tuple(data["modes"]), configs.reshape(len(configs), width))
+        modes = tuple(data["modes"])
+        mask = (ActionMask.from_json(data["mask"], len(modes), len(modes) + len(configs))
+                if "mask" in data else None)
+        return cls(modes, configs.reshape(len(configs), width), mask)
 

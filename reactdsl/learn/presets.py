@@ -37,6 +37,8 @@ class Preset:
     batch_size: int | None = None
     learning_rate: float | None = None
     gamma: float | None = None
+    action_mask: str | None = None
+    """``none`` or ``reachable`` (``env.action_mask``)."""
     name: str = ""
     """Names the run folder (``policy-seed<N>-<name>``); empty: no suffix."""
 

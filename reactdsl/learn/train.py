@@ -89,13 +89,15 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
     seed = learning.seed if seed is None else seed
     chosen = (preset or (QUICK if quick else Preset())).for_task(compiled.task)
     chosen = replace(chosen, **(overrides or {}))
-    out = Path(out_dir) if out_dir is not None else default_out_dir(compiled, seed,
-                                                                     chosen.name)
+    actions = ActionSet.from_task(compiled, seed, chosen.random_targets, chosen.action_mask)
+    # a masked run is another data set and policy: it gets its own default folder
+    name = "-".join(filter(None, (chosen.name, "masked" if actions.mask else "")))
+    out = Path(out_dir) if out_dir is not None else default_out_dir(compiled, seed, name)
     gen = GenerationConfig.from_spec(learning, seed=seed, **chosen.data_overrides())
-    actions = ActionSet.from_task(compiled, seed, chosen.random_targets)
+    mask = ", reachable-action mask" if actions.mask else ""
     say(f"data: {gen.episodes} episodes of at most {gen.max_steps} decisions, "
         f"{len(actions)} actions ({actions.n_modes} modes + {len(actions.configs)} random "
-        f"targets) -> {out / 'data'}")
+        f"targets{mask}) -> {out / 'data'}")
     t0 = time.perf_counter()
     generate(task, out / "data", gen, actions, workers=workers, executor=executor,
              address=address, build_dir=build_dir, progress=progress)
@@ -109,7 +111,8 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
     t1 = time.perf_counter()
     with _epoch_bar(progress, cfg.epochs) as callback:
         result = train_offline(data, cfg, observation_space=obs_map.space,
-                               n_actions=len(actions), checkpoint_dir=out / "checkpoints",
+                               n_actions=len(actions), action_mask=actions.mask,
+                               checkpoint_dir=out / "checkpoints",
                                resume=True, log_dir=out / "logs", tensorboard=tensorboard,
                                callback=callback)
     # every epoch's time, those of earlier (interrupted) runs included (checkpoint history)
@@ -119,7 +122,8 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
                     obs_map.to_json(),
                     {"seed": seed, "episodes": gen.episodes, "transitions": len(data),
                      "epochs": cfg.epochs, "data_s": data_s, "train_s": train_s,
-                     "final_loss": final_loss, "config": asdict(replace(cfg))})
+                     "final_loss": final_loss, "config": asdict(replace(cfg)),
+                     "action_mask": "reachable" if actions.mask else "none"})
     path = policy.save(out / "policy.zip")
     res = TrainResult(path, out, len(data), gen.episodes, data_s, train_s, cfg.epochs,
                       final_loss, chosen.to_json())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, model_validator
 
 from .common import PositiveFloat, Strict
@@ -35,6 +37,11 @@ class LearningSpec(Strict):
     epochs: int = Field(default=100, ge=1)
     network: Network = Field(default_factory=Network)
     rollout: Rollout = Field(default_factory=Rollout)
+    action_mask: Literal["none", "reachable"] = Field(
+        default="none",
+        description="'none': every controller in every mode (the paper); 'reachable': in "
+                    "mode σ only k_σ, switches to σ's neighbours and the random targets "
+                    "(env/action_mask.py).")
     seed: int = Field(default=0, ge=0)
 
     @model_validator(mode="after")

@@ -54,7 +54,9 @@ def plot_timeline(path: str | Path, record: RunRecord, margin: float, *, top: in
     ax_ctrl.set_ylabel("controller", rotation=0, ha="right", va="center", fontsize=8)
 
     if record.decisions:
-        q = np.array([d.q_values for d in record.decisions])
+        q = np.array([d.q_values for d in record.decisions], dtype=float)
+        # a masked action (−inf) is left out of its decision's line, not drawn at −inf
+        q = np.where(np.isfinite(q), q, np.nan)
         shown = sorted({int(a) for row in q for a in np.argsort(-row, kind="stable")[:top]})
         for a in shown:
             line, = ax_q.step(dec_t, q[:, a], where="post", lw=1.2,

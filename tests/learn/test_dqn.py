@@ -112,6 +112,28 @@ def test_double_dqn_td_target_uses_online_argmax_and_target_value() -> None:
     assert torch.allclose(model.td_target(batch), DOUBLE_Y)
 
 
+def test_masked_double_q_target_picks_the_best_allowed_action() -> None:
+    allowed = torch.tensor([[True, False, True], [True, True, True], [True, True, False]])
+    # online argmax among the allowed: 2, (terminal), 0 or 1 (tie: the first) → 3.0, −, 1.0
+    y = double_q_target(REWARDS, DONES, NEXT_Q_ONLINE, NEXT_Q_TARGET, GAMMA, allowed)
+    assert torch.allclose(y, torch.tensor([[-1 + 0.9 * 3.0], [-1.0], [-1 + 0.9 * 1.0]]))
+
+
+def test_double_dqn_masks_by_the_mode_of_the_next_observation() -> None:
+    model = make_model(OfflineConfig(gamma=GAMMA, **SMALL), *spaces(obs_dim=3, n_actions=3))
+    model.q_net, model.q_net_target = Fixed(NEXT_Q_ONLINE), Fixed(NEXT_Q_TARGET)
+    # two modes, the one-hot tail is the observation's last two entries
+    model.set_action_mask(np.array([[True, True, True], [True, False, True]]))
+    nxt = torch.tensor([[0.0, 0, 1], [0.0, 1, 0], [0.0, 1, 0]])
+    batch = ReplayBufferSamples(
+        observations=torch.zeros(3, 3), actions=torch.zeros(3, 1, dtype=torch.long),
+        next_observations=nxt, dones=DONES, rewards=REWARDS,
+    )
+    # row 0 (mode 1) loses action 1: online argmax 2 → 3.0; row 2 (mode 0): unchanged
+    assert torch.allclose(model.td_target(batch),
+                          torch.tensor([[-1 + 0.9 * 3.0], [-1.0], [-1 + 0.9 * -2.0]]))
+
+
 def spaces(obs_dim: int, n_actions: int):
     env = SpacesOnlyEnv.from_dims(obs_dim, n_actions)
     return env.observation_space, env.action_space
@@ -191,6 +213,24 @@ def test_same_seed_same_weights_different_seed_different_weights() -> None:
     # The target network is a hard copy of the online one after every epoch.
     assert all(torch.equal(p, q) for p, q in zip(
         a.model.q_net.parameters(), a.model.q_net_target.parameters(), strict=True))
+
+
+def test_a_mask_changes_training_and_a_masked_run_does_not_resume_unmasked(tmp_path) -> None:
+    from reactdsl.env.action_mask import ActionMask
+
+    data = random_data(n=256, obs_dim=6)   # modes read off the last 2 entries
+    mask = ActionMask.reachable([[], []], 2)   # each mode allows itself and the 2 targets
+    plain = train_offline(data, OfflineConfig(epochs=2, **SMALL), n_actions=4)
+    ckpt = tmp_path / "ckpt"
+    masked = train_offline(data, OfflineConfig(epochs=2, **SMALL), n_actions=4,
+                           action_mask=mask, checkpoint_dir=ckpt)
+    assert not same_weights(plain.model, masked.model)
+    with pytest.raises(ValueError, match="data set or spaces differ"):
+        train_offline(data, OfflineConfig(epochs=3, **SMALL), n_actions=4,
+                      checkpoint_dir=ckpt, resume=True)
+    with pytest.raises(ValueError, match="does not fit"):
+        train_offline(data, OfflineConfig(epochs=1, **SMALL), n_actions=4,
+                      action_mask=ActionMask.reachable([[], []], 3))
 
 
 def test_resume_equals_uninterrupted_run(tmp_path) -> None:

@@ -10,7 +10,10 @@ Episode i of a data set with seed s:
    already in the goal set is drawn again (from the same stream): there every action
    terminates at once without moving, so its transition would say nothing;
 3. actions: the schedule ``action_schedule`` — a uniformly random action a, applied
-   ``1 + r`` consecutive decisions with ``r ~ U{repeat_min, …, repeat_max}``, then the next;
+   ``1 + r`` consecutive decisions with ``r ~ U{repeat_min, …, repeat_max}``, then the next.
+   With an action mask (``env.action_mask``) the schedule is ``masked_schedule``: each run
+   draws u ~ U[0, 1) and takes the ⌊u·n⌋-th of the n actions its mode allows, picked again
+   (with the same u) whenever a switch makes the held action disallowed;
 4. every decision is one transition (s, a, r, s', done) with the env's reward (−1) and
    ``done = terminated`` (goal set reached); the episode ends at termination, at truncation
    (the env's time limit; ``done = 0`` there, see ``learn.common.dataset``) or after
@@ -117,6 +120,24 @@ def action_schedule(rng: np.random.Generator, n_actions: int, repeat: tuple[int,
     return out
 
 
+def masked_schedule(rng: np.random.Generator, repeat: tuple[int, int], steps: int
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """``(u, starts)``, each (steps,): the run's u ~ U[0, 1) at every decision, and whether
+    a run starts there. Runs are ``1 + U{repeat}`` decisions, drawn up front as in
+    ``action_schedule``; the action itself depends on the mode met (``data_episode``)."""
+    lo, hi = repeat
+    u = np.empty(steps)
+    starts = np.zeros(steps, dtype=bool)
+    k = 0
+    while k < steps:
+        pick = rng.random()
+        run = 1 + int(rng.integers(lo, hi + 1))
+        u[k:k + run] = pick
+        starts[k] = True
+        k += run
+    return u, starts
+
+
 def data_episode(env: TaskEnv, index: int, config: GenerationConfig) -> EpisodeArrays:
     """Episode ``index`` of the data set ``config`` in ``env`` (``starts="any"``)."""
     if env.starts != "any":
@@ -129,10 +150,21 @@ def data_episode(env: TaskEnv, index: int, config: GenerationConfig) -> EpisodeA
     else:
         raise RuntimeError(f"episode {index}: {MAX_START_TRIES} random starts were all in the "
                            "goal set")
-    schedule = action_schedule(action_rng, int(env.action_space.n), config.repeat,
-                               config.max_steps)
+    if env.actions.mask is None:
+        schedule = action_schedule(action_rng, int(env.action_space.n), config.repeat,
+                                   config.max_steps)
+        picks = None
+    else:
+        schedule = np.zeros(config.max_steps, dtype=np.int64)
+        picks, starts = masked_schedule(action_rng, config.repeat, config.max_steps)
     obs_list, next_list, rewards, dones = [], [], [], []
-    for action in schedule:
+    for k in range(config.max_steps):
+        if picks is not None:
+            allowed = env.actions.allowed_in(env.state.mode)
+            held = schedule[k - 1] if k else -1
+            schedule[k] = held if not starts[k] and held in allowed else \
+                allowed[int(picks[k] * len(allowed))]
+        action = schedule[k]
         next_obs, reward, terminated, truncated, _ = env.step(action)
         obs_list.append(obs)
         next_list.append(next_obs)

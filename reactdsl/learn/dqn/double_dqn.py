@@ -11,6 +11,9 @@ the target network's errors pick the maximum. The loss is SB3's: Huber (``smooth
 δ = 1) between Q_online(s, a) and y, mean over the batch, then the gradient norm is clipped
 to ``max_grad_norm`` and the optimizer steps.
 
+With an action mask (``env.action_mask``, set as ``DoubleDQN.allowed``) the argmax ranges
+over the actions that s''s tracked mode allows: a* = argmax_{a ∈ A(σ(s'))} Q_online(s', a).
+
 ``train_on_batch`` is the single gradient step; SB3's ``train()`` (replay-buffer sampling, used
 by ``learn()``) and the offline loop (``offline.py``, batches from a fixed data set) both call
 it, so they share the loss code.
@@ -33,6 +36,7 @@ def double_q_target(
     next_q_online: torch.Tensor,
     next_q_target: torch.Tensor,
     discounts: torch.Tensor | float,
+    allowed: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """y = r + γ (1 − done) Q_target(s', argmax_a Q_online(s', a)).
 
@@ -41,8 +45,11 @@ def double_q_target(
     :param next_q_online: (B, |A|) Q_online(s', ·), used only to pick a*.
     :param next_q_target: (B, |A|) Q_target(s', ·), evaluated at a*.
     :param discounts: γ, or (B, 1) per-sample discounts (SB3's n-step buffer gives γⁿ).
+    :param allowed: (B, |A|) bool, the actions s' allows (None: all).
     :return: (B, 1) TD targets (no gradient).
     """
+    if allowed is not None:
+        next_q_online = next_q_online.masked_fill(~allowed, -torch.inf)
     best = next_q_online.argmax(dim=1, keepdim=True)
     next_q = torch.gather(next_q_target, dim=1, index=best)
     return rewards + (1 - dones) * discounts * next_q
@@ -61,16 +68,30 @@ class DoubleDQN(DQN):
     Use with ``DuelingDQNPolicy`` for the paper's dueling double DQN.
     """
 
+    allowed: torch.Tensor | None = None
+    """(|Σ|, |A|) bool action mask by tracked mode (the observation's one-hot tail), or None."""
+
+    def set_action_mask(self, allowed: np.ndarray | None) -> None:
+        """Mask the double-Q argmax with ``allowed[σ, a]`` (``ActionMask.allowed``)."""
+        # a copy: the mask's own array is read-only, torch wants a writable one
+        self.allowed = None if allowed is None else torch.tensor(
+            np.array(allowed, dtype=bool), device=self.device)
+
     @torch.no_grad()
     def td_target(self, replay_data: ReplayBufferSamples) -> torch.Tensor:
         """Double-Q target y for a batch (see ``double_q_target``)."""
         discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+        nxt = replay_data.next_observations
+        allowed = None
+        if self.allowed is not None:
+            allowed = self.allowed[nxt[:, -self.allowed.shape[0]:].argmax(dim=1)]
         return double_q_target(
             replay_data.rewards,
             replay_data.dones,
-            self.q_net(replay_data.next_observations),
-            self.q_net_target(replay_data.next_observations),
+            self.q_net(nxt),
+            self.q_net_target(nxt),
             discounts,
+            allowed,
         )
 
     def train_on_batch(self, replay_data: ReplayBufferSamples) -> GradientStep:

@@ -41,6 +41,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
+from ...env.action_mask import ActionMask
 from ...files import atomic_write_json
 from ..common.array_zip import read_array_zip, write_array_zip
 from ..common.callbacks import EpochCallback, EpochStats
@@ -262,6 +263,7 @@ def train_offline(
     log_dir: str | Path | None = None,
     tensorboard: bool | None = None,
     callback: EpochCallback | None = None,
+    action_mask: ActionMask | None = None,
 ) -> OfflineResult:
     """Train a dueling double DQN on ``data`` for ``config.epochs`` epochs.
 
@@ -276,6 +278,8 @@ def train_offline(
     :param log_dir: SB3 logger folder: ``progress.csv`` (``progress_from_epochN.csv`` when
         resumed at epoch N), TensorBoard events if ``tensorboard`` is installed (or ``True``).
     :param callback: called with ``EpochStats`` after every epoch; ``False`` stops training.
+    :param action_mask: restrict the double-Q argmax to the actions s''s mode allows
+        (``env.action_mask``); part of what a resumed run must match.
     """
     if action_space is None:
         if n_actions is None:
@@ -296,6 +300,12 @@ def train_offline(
         "obs_dim": data.obs_dim,
         "n_actions": int(action_space.n),
     }
+    if action_mask is not None:
+        if action_mask.n_actions != int(action_space.n) or action_mask.n_modes > data.obs_dim:
+            raise ValueError(f"action mask {action_mask.allowed.shape} does not fit "
+                             f"{action_space.n} actions and observations of {data.obs_dim}")
+        # only when set: checkpoints of unmasked runs resume as before
+        data_info["action_mask"] = action_mask.to_json()
 
     previous_threads = torch.get_num_threads()
     if config.num_threads is not None:
@@ -303,7 +313,7 @@ def train_offline(
     try:
         with deterministic_torch(config.deterministic):
             return _train(data, config, observation_space, action_space, ckpt, resume,
-                          data_info, log_dir, tensorboard, callback)
+                          data_info, log_dir, tensorboard, callback, action_mask)
     finally:
         torch.set_num_threads(previous_threads)
 
@@ -319,8 +329,10 @@ def _train(
     log_dir: str | Path | None,
     tensorboard: bool | None,
     callback: EpochCallback | None,
+    action_mask: ActionMask | None,
 ) -> OfflineResult:
     model = make_model(config, observation_space, action_space)
+    model.set_action_mask(None if action_mask is None else action_mask.allowed)
     rng = np.random.Generator(np.random.PCG64(config.seed))
     start = 0
     history: list[EpochStats] = []

@@ -65,8 +65,15 @@ class Policy:
             q = self.model.q_net(x[None] if single else x).cpu().numpy()
         return q[0] if single else q
 
+    def masked_q(self, obs: np.ndarray) -> np.ndarray:
+        """Q(s, ·) with −inf at the actions the action mask forbids in s (``q_values``
+        when the policy has no mask)."""
+        q = self.q_values(obs)
+        return q if self.actions.mask is None else self.actions.mask.apply(q, obs)
+
     def greedy(self, obs: np.ndarray) -> int:
-        return int(np.argmax(self.q_values(obs)))
+        """argmax over the allowed actions."""
+        return int(np.argmax(self.masked_q(obs)))
 
     def check_task(self, compiled: CompiledTask) -> None:
         h = task_hash(compiled)

@@ -1,6 +1,7 @@
 """Decisions at run time: the greedy action, or the best of the top-k after a short rollout.
 
-Greedy: a* = argmax_a Q(s, a).
+Greedy: a* = argmax_a Q(s, a), over the actions s allows when the policy has an action mask
+(``env.action_mask``; then the candidates and every max below range over those too).
 
 Rollout (on by default, ``learning.rollout``; docs/dsl.md, `learning`): for each of the k
 actions with the highest Q(s, ·), simulate from a copy of the current state that controller
@@ -59,6 +60,7 @@ class RolloutConfig:
 class Decision:
     action: int
     q_values: np.ndarray
+    """Q(s, ·); −inf at the actions the policy's mask forbids."""
     scores: dict[int, float]
     """G(a) of each rolled-out action (empty without rollout)."""
 
@@ -79,12 +81,13 @@ class Decider:
         return self._sim_env
 
     def decide(self, obs: np.ndarray) -> Decision:
-        q = self.policy.q_values(obs)
+        q = self.policy.masked_q(obs)
         order = np.argsort(-q, kind="stable")
         if not self.config.enabled or self.config.actions <= 1:
             return Decision(int(order[0]), q, {})
         start = self.env.clone_state()
-        scores = {int(a): self.score(start, int(a)) for a in order[: self.config.actions]}
+        top = order[: min(self.config.actions, int(np.isfinite(q).sum()))]
+        scores = {int(a): self.score(start, int(a)) for a in top}
         # max keeps the first of equal scores, and the dict is in Q order
         return Decision(max(scores, key=scores.__getitem__), q, scores)
 
@@ -101,4 +104,4 @@ class Decider:
                 return g
             if truncated:
                 break
-        return g + discount * float(np.max(self.policy.q_values(obs)))
+        return g + discount * float(np.max(self.policy.masked_q(obs)))

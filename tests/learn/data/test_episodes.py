@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from reactdsl.env import TaskEnv
+from reactdsl.env import ActionSet, TaskEnv
 from reactdsl.learn.data import (
     EpisodeArrays,
     GenerationConfig,
@@ -15,6 +15,7 @@ from reactdsl.learn.data import (
     data_episode,
     episode_streams,
 )
+from reactdsl.learn.data.episodes import masked_schedule
 
 
 def runs(schedule: np.ndarray) -> list[int]:
@@ -63,6 +64,7 @@ class FakeEnv:
     even start in the goal set."""
 
     starts = "any"
+    actions = SimpleNamespace(mask=None)
 
     def __init__(self, goal_after: int | None = None, horizon: int = 100):
         self.goal_after, self.horizon = goal_after, horizon
@@ -144,3 +146,20 @@ def test_lever_episodes_are_reproducible_whatever_ran_before(lever):
     for ep in in_a_row:
         start_mode = int(np.argmax(ep.observations[0, -n_modes:]))
         assert start_mode not in lever.compiled.graph.goal
+
+
+def test_masked_episodes_take_only_actions_their_mode_allows(lever):
+    masked = ActionSet.from_task(lever.compiled, 0, mask="reachable")
+    cfg = GenerationConfig(episodes=10, max_steps=12, repeat=(0, 2), seed=3)
+    env = TaskEnv(lever.compiled, actions=masked, starts="any")
+    eps = [data_episode(env, i, cfg) for i in range(6)]
+    data = EpisodeArrays.concatenate(eps)
+    allowed = masked.mask.of_obs(data.observations)
+    assert allowed[np.arange(len(data)), data.actions].all()
+    # the lever's start mode forbids a switch to the goal: a real restriction was applied
+    assert not allowed.all()
+    again = data_episode(TaskEnv(lever.compiled, actions=masked, starts="any"), 4, cfg)
+    assert np.array_equal(again.actions, eps[4].actions)
+    u, starts = masked_schedule(np.random.default_rng(0), (1, 1), 7)
+    assert starts.tolist() == [True, False, True, False, True, False, True]
+    assert np.all((0 <= u) & (u < 1)) and u[0] == u[1] != u[2]

@@ -72,3 +72,27 @@ def test_rollout_config_overrides_the_tasks_size_only_where_given(held_env) -> N
     assert (cfg.actions, cfg.steps, cfg.gamma) == (8, learning.rollout.steps, learning.gamma)
     assert RolloutConfig.from_spec(learning, enabled=False, steps=2).describe() == "off"
     assert cfg.describe() == f"on (top 8 x {learning.rollout.steps} decisions)"
+
+
+def test_a_masked_policy_never_picks_or_rolls_out_a_forbidden_action(held_env) -> None:
+    env, held, goal = held_env
+    c = env.compiled
+    masked = ActionSet.from_task(c, 0, 2, mask="reachable")
+    start_env = TaskEnv(c, actions=masked)
+    q0 = nominal_start(c.symbols)
+    obs, _ = start_env.reset(options={"state": State(q0, np.zeros_like(q0), 0.0,
+                                                     c.graph.start)})
+    q = np.linspace(-9.0, -3.0, len(masked))
+    q[goal] = 0.0      # the best Q, but the goal is no neighbour of the start mode
+    q[held] = -1.0
+    greedy = Decider(FixedQ(q, masked), start_env, RolloutConfig(enabled=False)).decide(obs)
+    assert greedy.action == held and greedy.q_values[goal] == -np.inf
+    n_allowed = len(masked.allowed_in(c.graph.start))
+    wide = Decider(FixedQ(q, masked), start_env, RolloutConfig(actions=len(masked), steps=1))
+    dec = wide.decide(obs)
+    assert goal not in dec.scores and len(dec.scores) == n_allowed < len(masked)
+    assert np.isfinite(list(dec.scores.values())).all()
+    # the same Q without the mask: the goal switch is chosen
+    unmasked = ActionSet(masked.modes, masked.configs)
+    assert Decider(FixedQ(q, unmasked), start_env,
+                   RolloutConfig(enabled=False)).decide(obs).action == goal
