@@ -12,7 +12,8 @@ episode, the planner's success, execution time, planning time and planning + exe
         [--planner-budget-s 60] [--out benchmarks/results] [--workers N]
 
 ``--kept-only`` builds the tables from the JSON files already under ``--out`` (the committed
-ones: ``policy-seed<s>.json`` for s < K, ``planner.json`` or ``planner-evaluation.json``)
+ones: ``policy-seed<s>.json`` for s < K, ``policy-seed<s>-masked.json`` with ``--action-mask
+reachable``, ``planner.json`` or ``planner-evaluation.json``)
 without training, evaluating or planning anything; K is then the number of policy files
 found, which may be fewer than ``--k``.
 
@@ -56,10 +57,15 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     compiled = compile_task(task)
     overrides = {k: v for k, v in (("episodes", args.episodes), ("epochs", args.epochs),
                                    ("max_steps", args.max_steps)) if v is not None}
+    masked = args.action_mask == "reachable"
+    if masked:
+        overrides["action_mask"] = "reachable"
+    # masked policies and their reports sit beside the unmasked ones, never in their place
+    tag = "-masked" if masked else ""
     rollout = RolloutConfig.from_spec(compiled.task.learning, enabled=args.rollout)
     summaries = []
     for s in range(args.k):
-        report = out / f"policy-seed{s}.json"
+        report = out / f"policy-seed{s}{tag}.json"
         kept = json.loads(report.read_text())["summary"] if report.is_file() else None
         if kept is not None and (kept["seed"], kept["trials"]) == (args.seed, args.trials):
             say(f"{task.stem}: policy seed {s}: evaluation kept ({report})")
@@ -69,8 +75,8 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
             say(f"{task.stem}: policy seed {s}: no evaluation of {args.trials} trials at "
                 f"seed {args.seed} in {report}; left out (--kept-only)")
             continue
-        run = (args.runs / task.stem / f"policy-seed{s}-{args.preset}" if args.runs
-               else default_out_dir(compiled, s, args.preset))
+        run = (args.runs / task.stem / f"policy-seed{s}-{args.preset}{tag}" if args.runs
+               else default_out_dir(compiled, s, args.preset + tag))
         train_json = run / "train.json"
         if (run / "policy.zip").is_file() and train_json.is_file():
             say(f"{task.stem}: policy seed {s}: trained policy kept ({run})")
@@ -88,6 +94,7 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
         data["summary"]["train"] = {k: trained[k] for k in
                                     ("transitions", "episodes", "data_s", "train_s", "epochs")}
         data["summary"]["train"]["preset"] = trained.get("preset")
+        data["summary"]["train"]["action_mask"] = args.action_mask
         _write(report, data)
         say(f"{task.stem}: policy seed {s}: success {100 * ev.success_rate:.0f} %")
         summaries.append(data["summary"])
@@ -144,9 +151,12 @@ def _stats(xs: list[float]) -> dict | None:
 
 
 def _preset_name(summary: dict, default: str) -> str:
-    """The preset a policy was trained with (its evaluation's ``train.preset``)."""
-    preset = (summary.get("train") or {}).get("preset")
-    return str(preset["name"]) if isinstance(preset, dict) and preset.get("name") else default
+    """The preset a policy was trained with (its evaluation's ``train.preset``), with
+    ", masked" for the reachable-action mask."""
+    train = summary.get("train") or {}
+    preset = train.get("preset")
+    name = str(preset["name"]) if isinstance(preset, dict) and preset.get("name") else default
+    return name + (", masked" if train.get("action_mask") == "reachable" else "")
 
 
 def table(rows: dict[str, dict]) -> str:
@@ -190,6 +200,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, help="override the preset's data episodes")
     p.add_argument("--epochs", type=int, help="override the preset's epochs")
     p.add_argument("--max-steps", type=int, help="override the preset's decisions per episode")
+    p.add_argument("--action-mask", default="none", choices=("none", "reachable"),
+                   help="learning.action_mask of the policies (reachable: policy-seed<s>-"
+                   "masked.json and run folders ending in -masked)")
     p.add_argument("--rollout", action=argparse.BooleanOptionalAction, default=True)
     p.add_argument("--planner", action=argparse.BooleanOptionalAction, default=True)
     p.add_argument("--planner-budget-s", type=float, default=60.0)

@@ -54,3 +54,17 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
     assert tables.main([*argv, "--kept-only", "--out", str(empty)]) == 0
     fourth = capsys.readouterr()
     assert "| lever (K = 0, quick) |" in fourth.out
+
+
+def test_masked_policies_get_their_own_reports_and_column_head(tmp_path: Path, capsys) -> None:
+    tables = _tables()
+    argv = ["lever", "--k", "1", "--trials", "1", "--episodes", "2", "--epochs", "1",
+            "--max-steps", "3", "--no-rollout", "--no-planner", "--workers", "1", "--quiet",
+            "--action-mask", "reachable", "--out", str(tmp_path / "out"),
+            "--runs", str(tmp_path / "runs")]
+    assert tables.main(argv) == 0
+    assert "| lever (K = 1, quick, masked) |" in capsys.readouterr().out
+    assert (tmp_path / "runs" / "lever" / "policy-seed0-quick-masked" / "policy.zip").is_file()
+    pol = json.loads((tmp_path / "out" / "lever" / "policy-seed0-masked.json").read_text())
+    assert pol["summary"]["train"]["action_mask"] == "reachable"
+    assert not (tmp_path / "out" / "lever" / "policy-seed0.json").exists()
