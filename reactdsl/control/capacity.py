@@ -96,28 +96,40 @@ class NullSpace:
     def coupled(self) -> bool:
         return self.projector is not None
 
-    def capacity(self, rows: np.ndarray) -> np.ndarray:
+    def capacity(self, rows: np.ndarray, fixed: np.ndarray | None = None) -> np.ndarray:
         """Lower bound of c(j) for each row j of ``rows`` (k × n). A row that the
         equalities fix (j in the row space of A, c(j) = 0: a resting object's coordinate)
         gets the box's Σ|jᵢ| aᵢ instead: its motion is the equality rows' to decide, and a
-        barrier designed for zero deceleration would forbid what they ask. (Kernel
-        ``rd_capacity`` where available, else ``capacity_numpy``: the same formulas.)"""
+        barrier designed for zero deceleration would forbid what they ask. ``fixed`` (k,
+        bool), when given, is set True at those rows (without equality rows: at rows with
+        no gradient). (Kernel ``rd_capacity`` where available, else ``capacity_numpy``: the
+        same formulas.)"""
         if self.projector is None:
-            return np.abs(rows) @ self.accel
+            free = np.abs(rows) @ self.accel
+            if fixed is not None:
+                fixed[...] = ~(free > 0.0)
+            return free
         k = self._kernel()
         if k is None:
-            return self.capacity_numpy(rows)
+            return self.capacity_numpy(rows, fixed)
         lib, accel_addr, work_addr = k
         rows = np.ascontiguousarray(rows, dtype=float)
         out = np.empty(len(rows))
+        flags = np.zeros(len(rows), dtype=np.uint8) if fixed is not None else None
         lib.rd_capacity(len(rows), len(self.accel), rows.ctypes.data, accel_addr,
-                        self._p_addr, FIXED_TOL, work_addr, out.ctypes.data)
+                        self._p_addr, FIXED_TOL, work_addr, out.ctypes.data,
+                        None if flags is None else flags.ctypes.data)
+        if fixed is not None:
+            fixed[...] = flags.astype(bool)
         return out
 
-    def capacity_numpy(self, rows: np.ndarray) -> np.ndarray:
+    def capacity_numpy(self, rows: np.ndarray, fixed: np.ndarray | None = None
+                       ) -> np.ndarray:
         """``capacity`` in numpy (the reference of the kernel)."""
         free = np.abs(rows) @ self.accel
         if self.projector is None:
+            if fixed is not None:
+                fixed[...] = ~(free > 0.0)
             return free
         p = self.projector
         js = rows * self.accel                        # the LP in y = x / a: |y| ≤ 1
@@ -129,7 +141,10 @@ class NullSpace:
             ok = reach > 1e-12
             value = np.einsum("ij,ij->i", js, y)
             best = np.maximum(best, np.where(ok, value / np.where(ok, reach, 1.0), 0.0))
-        return np.where(best > FIXED_TOL * free, best, free)
+        moves = best > FIXED_TOL * free
+        if fixed is not None:
+            fixed[...] = ~moves
+        return np.where(moves, best, free)
 
     def coordinate_capacity(self) -> np.ndarray:
         """c(e_i) for every coordinate: how hard coordinate i alone can be braked (its own

@@ -126,7 +126,7 @@ def _load(path: Path) -> ctypes.CDLL:
     lib.rd_rhs.restype = None
     lib.rd_rhs.argtypes = [_I, _I, _P, _P, _P, _P, _P, _P, _P, _P, _D, _D, _D, _D, _P]
     lib.rd_capacity.restype = None
-    lib.rd_capacity.argtypes = [_I, _I, _P, _P, _P, _D, _P, _P]
+    lib.rd_capacity.argtypes = [_I, _I, _P, _P, _P, _D, _P, _P, _P]
     return lib
 
 

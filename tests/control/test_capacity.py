@@ -106,3 +106,28 @@ def test_entries_zero_but_for_rounding_do_not_move_the_capacity() -> None:
     np.testing.assert_allclose(ns.capacity_numpy(noisy), exact, rtol=1e-12)
     if native.library() is not None:
         np.testing.assert_allclose(ns.capacity(noisy), exact, rtol=1e-12)
+
+
+def test_rows_the_equalities_fix_are_flagged_alike_by_kernel_and_numpy() -> None:
+    from reactdsl.control import native
+
+    # x1 rests (an equality fixes it), x0 and x2 are coupled: x2 = x0
+    accel = np.array([2.0, 3.0, 1.0])
+    ns = NullSpace(accel)
+    ns.update(np.array([[0.0, 1.0, 0.0], [1.0, 0.0, -1.0]]))
+    rows = np.array([[0.0, 1.0, 0.0],      # the resting coordinate: fixed
+                     [1.0, 0.0, 0.0],      # moves (with x2)
+                     [1.0, 0.0, -1.0],     # in the equalities' row space: fixed
+                     [0.0, 0.0, 0.0]])     # no gradient: fixed
+    fixed = np.zeros(4, dtype=bool)
+    ns.capacity_numpy(rows, fixed)
+    assert fixed.tolist() == [True, False, True, True]
+    if native.library() is not None:
+        kernel = np.zeros(4, dtype=bool)
+        np.testing.assert_allclose(ns.capacity(rows, kernel), ns.capacity_numpy(rows))
+        assert kernel.tolist() == fixed.tolist()
+    free = NullSpace(accel)
+    free.update(np.zeros((0, 3)))
+    fixed[:] = True
+    free.capacity(rows, fixed)
+    assert fixed.tolist() == [False, False, False, True]   # only the row without gradient

@@ -257,7 +257,7 @@ def test_capacity_skip_keeps_the_rows_and_capacities_of_the_full_computation(tas
                                 ctypes.c_void_p(accel.ctypes.data),
                                 ctypes.c_void_p(v.ctypes.data), ctypes.c_double(1e-6),
                                 ctypes.c_void_p(work.ctypes.data),
-                                ctypes.c_void_p(out.ctypes.data), a)
+                                ctypes.c_void_p(out.ctypes.data), a, None)
     kept = []
     for cap in (full, fast):
         keep, a_out = np.zeros(K, dtype=np.int32), np.zeros(K)

@@ -9,9 +9,13 @@ The position-level inequalities f ≤ 0 are held by the braking barrier (``barri
 e = −f, design deceleration β × the row's capacity over the constrained motion):
 ``J q̈ ≤ −r(−f, −ḟ) − f̈₀``: the damped row near and beyond the boundary, a bound on the
 approach speed farther inside (a pointing cone approached fast overshot by 0.06 rad with
-the damped row). The equality rows set the null space (``capacity.NullSpace``) that the
-later blocks' capacities are taken over. Rows whose f̈₀ outgrows what the barrier leaves for
-it are handed to the ``Governor`` (``stack.hot``).
+the damped row). A position inequality that the equality rows fix (``NullSpace.capacity``:
+no q̈ they allow moves it; a region row of an object resting on a belt) is left free (+∞):
+its f̈ is theirs to decide, so held hard it can only make the QP infeasible. That happened
+on delta: a box set down 0.49 mm outside its belt region (within the switch tolerance)
+failed every main QP of the mode for the rest of the episode. The equality rows set the null
+space (``capacity.NullSpace``) that the later blocks' capacities are taken over. Rows whose
+f̈₀ outgrows what the barrier leaves for it are handed to the ``Governor`` (``stack.hot``).
 """
 
 from __future__ import annotations
@@ -85,13 +89,14 @@ class HardRows:
         self.null_space.update(rows, key=mode, select=self.plans.eq_rows[mode])
         ineq = self.plans.pos_ineq[mode]
         if len(ineq):
-            cap = self.null_space.capacity(rows[ineq])
+            fixed = np.zeros(len(ineq), dtype=bool)
+            cap = self.null_space.capacity(rows[ineq], fixed)
             a = np.maximum(BRAKING_FRACTION * cap, 1e-3)
             e, drift = -f.ravel()[ineq], fdd0.ravel()[ineq]
             r = braking_barrier(e, -fd.ravel()[ineq], a, self.tau)
-            rhs[ineq] = -r - drift
+            rhs[ineq] = np.where(fixed, np.inf, -r - drift)
             left = (1.0 - BRAKING_FRACTION) * cap           # what the design leaves for f̈₀
-            hot = (drift > left) & (e < drift * GOVERNOR_HORIZON**2)
+            hot = (drift > left) & (e < drift * GOVERNOR_HORIZON**2) & ~fixed
             if hot.any():
                 idx = ineq[hot]
                 stack.hot = Hot(idx, rows[idx], drift[hot], left[hot])

@@ -2,9 +2,10 @@
 #include "rd.h"
 
 /* The capacity from the three projected candidates y (3 x n): the best js . y / max|y|
-   (a candidate with max|y| <= 1e-12 is skipped), or the box's `free` when the row is fixed. */
+   (a candidate with max|y| <= 1e-12 is skipped), or the box's `free` when the row is fixed
+   (then *fixed = 1 where fixed is given). */
 static double best_candidate(int n, const double *js, const double *y, double free,
-                             double fixed_tol) {
+                             double fixed_tol, unsigned char *fixed) {
     double best = 0.0;
     for (int c = 0; c < 3; ++c) {
         const double *yc = y + (long)n * c;
@@ -15,7 +16,9 @@ static double best_candidate(int n, const double *js, const double *y, double fr
         }
         if (reach > 1e-12) best = rd_mx(best, value / reach);
     }
-    return best > fixed_tol * free ? best : free;
+    int moves = best > fixed_tol * free;
+    if (fixed) *fixed = (unsigned char)!moves;
+    return moves ? best : free;
 }
 
 /* w = sign(x) with the dead zone of capacity.dead_zone_sign: 0 where |x_i| <= SIGN_TOL
@@ -30,13 +33,14 @@ static void dead_zone_sign(int n, const double *x, double *w) {
 /* rows: K x n, accel: n, P: n x n (symmetric), work: 8n. For each row j, with
    js = j o a: free = sum |js_i|; best = max over w in {sign(js), sign(P js), P js} of
    js . y / max|y|, y = P w (skipped when max|y| <= 1e-12); out = best if best >
-   fixed_tol * free, else free.
+   fixed_tol * free, else free (the row is fixed by the equalities: fixed[k] = 1 where
+   fixed is not NULL).
 
    The products with P are taken column by column (y += P[:, l] w_l, P symmetric: row l),
    which sums each y_i in the same order as the row-times-vector form (so the same bits)
    while the inner loop runs over contiguous memory; the three candidates share one pass. */
 void rd_capacity(int K, int n, const double *rows, const double *accel, const double *P,
-                 double fixed_tol, double *work, double *out) {
+                 double fixed_tol, double *work, double *out, unsigned char *fixed) {
     double *js = work, *pj = work + n, *w = work + 2 * n;   /* w: 3 candidates x n */
     double *y = work + 5 * n;                                /* y: 3 products x n */
     for (int k = 0; k < K; ++k) {
@@ -66,7 +70,7 @@ void rd_capacity(int K, int n, const double *rows, const double *accel, const do
                 y2[i] += Pl[i] * w2;
             }
         }
-        out[k] = best_candidate(n, js, y, free, fixed_tol);
+        out[k] = best_candidate(n, js, y, free, fixed_tol, fixed ? fixed + k : NULL);
     }
 }
 
@@ -123,7 +127,7 @@ static void project2(int n, int r, const double *V, const double *wa, const doub
    of the full computation. */
 void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *accel,
                          const double *V, double fixed_tol, double *work, double *out,
-                         const rd_activation *act) {
+                         const rd_activation *act, unsigned char *fixed) {
     double *js = work, *pj = work + n, *w = work + 2 * n, *y = work + 5 * n;
     for (int k = 0; k < K; ++k) {
         const double *row = rows + (long)n * k;
@@ -144,6 +148,7 @@ void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *
             if (!rd_row_active(act->d[k], act->dd[k], a, act->margin, act->zone,
                                act->horizon)) {
                 out[k] = lower;
+                if (fixed) fixed[k] = 0;
                 continue;
             }
         }
@@ -151,6 +156,6 @@ void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *
         dead_zone_sign(n, pj, w + n);
         project2(n, r, V, w, w + n, y, y + n);
         memcpy(y + 2 * n, pj, sizeof(double) * n);
-        out[k] = best_candidate(n, js, y, free, fixed_tol);
+        out[k] = best_candidate(n, js, y, free, fixed_tol, fixed ? fixed + k : NULL);
     }
 }

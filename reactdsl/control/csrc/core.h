@@ -198,6 +198,7 @@ typedef struct {
     int *gov_idx;
     double *qm, *qdm, *lb, *ub, *qdd;
     double *cap, *a_k, *tmp;
+    unsigned char *fixed;          /* hard inequality rows the equalities fix (hard_rows) */
     double *oMi, *J, *dJ, *V, *oMg, *results, *vs, *centers, *vel, *wr;
     unsigned char *active;
     rd_world world;

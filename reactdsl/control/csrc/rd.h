@@ -94,10 +94,11 @@ typedef struct {
     double margin, zone, fraction, min_braking, horizon;
 } rd_activation;
 
+/* fixed (K, or NULL): 1 where the equalities fix the row (capacity.NullSpace.capacity). */
 void rd_capacity_lowrank(int K, int n, int r, const double *rows, const double *accel,
                          const double *V, double fixed_tol, double *work, double *out,
-                         const rd_activation *act);
+                         const rd_activation *act, unsigned char *fixed);
 void rd_capacity(int K, int n, const double *rows, const double *accel, const double *P,
-                 double fixed_tol, double *work, double *out);
+                 double fixed_tol, double *work, double *out, unsigned char *fixed);
 
 #endif

@@ -19,7 +19,7 @@ void rd_core_free(rd_core *c) {
                     c->obs.dd, c->obs.pred, c->obs.err, c->obs.dd_stamp, c->obs.pred_stamp,
                     c->obs.err_stamp, c->last_h, c->rows, c->rhs, c->trows, c->trhs, c->gov,
                     c->gov_rhs, c->gov_drift, c->gov_left, c->gov_idx, c->qm, c->qdm, c->lb,
-                    c->ub, c->qdd, c->cap, c->a_k, c->tmp,
+                    c->ub, c->qdd, c->cap, c->a_k, c->tmp, c->fixed,
                     c->oMi, c->J, c->dJ, c->V, c->oMg, c->results, c->vs, c->centers, c->vel,
                     c->wr, c->active, c->act, c->speed, c->d, c->jd, c->dd, c->drift, c->xa,
                     c->xb, c->nrm, c->mcv, c->corr, c->near, c->hit, c->keep, c->mslot,
@@ -86,6 +86,7 @@ rd_core *rd_core_new(const rd_spec *sp) {
     c->ub = zalloc(n, d);
     c->qdd = zalloc(n, d);
     c->cap = zalloc(W, d);
+    c->fixed = zalloc(W, 1);
     c->a_k = zalloc(W, d);
     c->tmp = zalloc((size_t)(W > n ? W : n) * n + n, d);
     int nj = sp->has_geometry ? sp->chain.nj : 1, ng = sp->has_geometry ? sp->ng : 1;

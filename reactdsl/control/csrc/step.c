@@ -45,31 +45,34 @@ static int mode_rows(rd_core *c, int k, const double *q, const double *qd, doubl
 
 /* capacities of K rows (NullSpace.capacity): |rows| a without equality rows; with `act`
    (collision rows), rows rd_select drops whatever their capacity may skip part of the work
-   (rd_capacity_lowrank). */
+   (rd_capacity_lowrank); with `fixed`, 1 where the equalities fix the row (without
+   equality rows: where the row has no gradient). */
 static void ns_capacity_rows(rd_core *c, int K, const double *rows, double *out,
-                             const rd_activation *act) {
+                             const rd_activation *act, unsigned char *fixed) {
     int n = c->s.nq;
     if (!c->ns.has_p) {
         for (int k = 0; k < K; ++k) {
             double s = 0.0;
             for (int j = 0; j < n; ++j) s += fabs(rows[(long)n * k + j]) * c->accel_ns[j];
             out[k] = s;
+            if (fixed) fixed[k] = (unsigned char)!(s > 0.0);
         }
         return;
     }
     const rd_nullspace *ns = &c->ns;
     if (c->s.fast && 2 * ns->rank < n)
         rd_capacity_lowrank(K, n, ns->rank, rows, c->accel_ns, ns->V, c->s.fixed_tol,
-                            ns->work, out, act);
+                            ns->work, out, act, fixed);
     else if (c->s.fast && ns->nullity > 0 && 2 * ns->nullity < n)
         rd_capacity_lowrank(K, n, -ns->nullity, rows, c->accel_ns, ns->N, c->s.fixed_tol,
-                            ns->work, out, act);
+                            ns->work, out, act, fixed);
     else
-        rd_capacity(K, n, rows, c->accel_ns, c->ns.P, c->s.fixed_tol, c->ns.work, out);
+        rd_capacity(K, n, rows, c->accel_ns, c->ns.P, c->s.fixed_tol, c->ns.work, out,
+                    fixed);
 }
 
 static void ns_capacity(rd_core *c, int K, const double *rows, double *out) {
-    ns_capacity_rows(c, K, rows, out, NULL);
+    ns_capacity_rows(c, K, rows, out, NULL, NULL);
 }
 
 static void ns_update(rd_core *c, int mode, const double *rows) {
@@ -136,7 +139,8 @@ static int hard_rows(rd_core *c, int mode, const double *qm, const double *qdm, 
     for (int r = 0; r < K; ++r)
         memcpy(prow + (long)n * r, rows + (long)n * m->pin_rows[r], sizeof(double) * n);
     double *cap = c->cap;
-    ns_capacity(c, K, prow, cap);
+    unsigned char *fixed = c->fixed;
+    ns_capacity_rows(c, K, prow, cap, NULL, fixed);
     int *hot = c->gov_idx, nh = 0;
     double *hot_drift = c->gov_drift, *hot_left = c->gov_left;
     double tau = c->s.tau, beta = c->s.fraction;
@@ -151,6 +155,11 @@ static int hard_rows(rd_core *c, int mode, const double *qm, const double *qdm, 
         double dphi = pos ? a / root : 1.0 / tau;
         double rr = (ed + phi) / -tau - dphi * ed;
         rhs[i] = -rr - drift;
+        /* a row the equalities fix is theirs to decide: held, it could only fail the QP */
+        if (fixed[r]) {
+            rhs[i] = INFINITY;
+            continue;
+        }
         double left = (1.0 - beta) * cap[r];
         double T = c->s.gov_horizon;
         if (drift > left && e < drift * (T * T)) {
@@ -372,7 +381,7 @@ static int collision_rows(rd_core *c, int mode, const double *q, const double *q
     if (c->ns.has_p) {
         rd_activation act = {c->d, c->dd, c->s.margin, c->s.zone, c->s.fraction,
                              c->s.min_braking, c->s.horizon};
-        ns_capacity_rows(c, K, c->jd, c->cap, &act);
+        ns_capacity_rows(c, K, c->jd, c->cap, &act, NULL);
         cap = c->cap;
     }
     int kept = rd_select(K, n, c->d, c->jd, c->dd, c->accel, cap, c->s.margin, c->s.zone,
