@@ -23,14 +23,28 @@ def _bands(ax, times: np.ndarray, values: np.ndarray, labels: list[str], end: fl
     if not len(values):
         return
     keep = np.concatenate([[0], np.flatnonzero(np.diff(values)) + 1])
+    # characters of 7-pt text per second of band (DejaVu Sans averages ~0.55 em a character):
+    # long labels (delta's three-box modes) ran into each other
+    fig = ax.get_figure()
+    axes_px = ax.get_position().width * fig.get_figwidth() * fig.dpi
+    per_s = axes_px / max(end, 1e-9) / (0.55 * 7 / 72 * fig.dpi)
     for n, k in enumerate(keep):
         t0 = float(times[k])
         t1 = float(times[keep[n + 1]]) if n + 1 < len(keep) else end
         v = int(values[k])
         ax.axvspan(t0, t1, color=cmap(v % 10), alpha=0.55, lw=0)
-        ax.text(0.5 * (t0 + t1), 0.5, labels[v], ha="center", va="center", fontsize=7,
-                clip_on=True)
+        text = _fit(labels[v], int((t1 - t0) * per_s) - 1)
+        if text:
+            ax.text(0.5 * (t0 + t1), 0.5, text, ha="center", va="center", fontsize=7,
+                    clip_on=True)
     ax.set_yticks([])
+
+
+def _fit(label: str, width: int) -> str:
+    """``label`` cut to ``width`` characters with an ellipsis ('' where not even 3 fit)."""
+    if len(label) <= width:
+        return label
+    return label[:width - 1] + "…" if width >= 3 else ""
 
 
 def plot_timeline(path: str | Path, record: RunRecord, margin: float, *, top: int = 3) -> Path:

@@ -18,6 +18,15 @@ def test_timeline_png(lever_run, tmp_path: Path) -> None:
     assert data[:8] == PNG and len(data) > 20_000
 
 
+def test_band_labels_are_cut_to_their_band() -> None:
+    from reactdsl.viz.timeline import _fit
+
+    label = "box1=on_belt, box2=suck2, box3=on_belt"
+    assert _fit(label, 80) == label
+    assert _fit(label, 10) == "box1=on_b…" and len(_fit(label, 10)) == 10
+    assert _fit(label, 2) == ""
+
+
 def test_path_edges_number_the_steps() -> None:
     assert mg.path_edges([0, 2, 1, 2, 0]) == {(0, 2): [1, 4], (1, 2): [2, 3]}
     assert mg.path_edges([3]) == {} and mg.path_edges([0, 0, 2]) == {(0, 2): [1]}
