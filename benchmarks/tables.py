@@ -187,6 +187,7 @@ def table(rows: dict[str, dict]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from reactdsl.env.action_mask import MASKS
     from reactdsl.learn.train import PRESETS
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -200,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, help="override the preset's data episodes")
     p.add_argument("--epochs", type=int, help="override the preset's epochs")
     p.add_argument("--max-steps", type=int, help="override the preset's decisions per episode")
-    p.add_argument("--action-mask", default="none", choices=("none", "reachable"),
+    p.add_argument("--action-mask", default="none", choices=MASKS,
                    help="learning.action_mask of the policies (reachable: policy-seed<s>-"
                    "masked.json and run folders ending in -masked)")
     p.add_argument("--rollout", action=argparse.BooleanOptionalAction, default=True)

@@ -101,26 +101,20 @@ class NullSpace:
         equalities fix (j in the row space of A, c(j) = 0: a resting object's coordinate)
         gets the box's Σ|jᵢ| aᵢ instead: its motion is the equality rows' to decide, and a
         barrier designed for zero deceleration would forbid what they ask. ``fixed`` (k,
-        bool), when given, is set True at those rows (without equality rows: at rows with
+        contiguous bool), when given, is set True at those rows (without equality rows: at rows with
         no gradient). (Kernel ``rd_capacity`` where available, else ``capacity_numpy``: the
         same formulas.)"""
-        if self.projector is None:
-            free = np.abs(rows) @ self.accel
-            if fixed is not None:
-                fixed[...] = ~(free > 0.0)
-            return free
-        k = self._kernel()
+        k = None if self.projector is None else self._kernel()
         if k is None:
             return self.capacity_numpy(rows, fixed)
         lib, accel_addr, work_addr = k
         rows = np.ascontiguousarray(rows, dtype=float)
         out = np.empty(len(rows))
-        flags = np.zeros(len(rows), dtype=np.uint8) if fixed is not None else None
+        # numpy's bool is one byte of 0 or 1: the kernel writes the flags in place
+        assert fixed is None or (fixed.dtype == np.bool_ and fixed.flags.c_contiguous)
         lib.rd_capacity(len(rows), len(self.accel), rows.ctypes.data, accel_addr,
                         self._p_addr, FIXED_TOL, work_addr, out.ctypes.data,
-                        None if flags is None else flags.ctypes.data)
-        if fixed is not None:
-            fixed[...] = flags.astype(bool)
+                        None if fixed is None else fixed.ctypes.data)
         return out
 
     def capacity_numpy(self, rows: np.ndarray, fixed: np.ndarray | None = None

@@ -73,13 +73,6 @@ class ActionSet:
         a = int(action)
         return f"to {self.modes[a]}" if a < self.n_modes else f"to q'{a - self.n_modes}"
 
-    def allowed(self, obs: np.ndarray) -> np.ndarray:
-        """(n_actions,) or (B, n_actions) bool: the actions allowed from ``obs``'s mode."""
-        obs = np.asarray(obs)
-        if self.mask is None:
-            return np.ones(obs.shape[:-1] + (len(self),), dtype=bool)
-        return self.mask.of_obs(obs)
-
     def allowed_in(self, mode: int) -> np.ndarray:
         """The indices of the actions allowed from tracked mode ``mode``."""
         if self.mask is None:
