@@ -21,6 +21,7 @@ from typing import Any, Literal
 
 from ... import __version__
 from ...compiler import CompiledTask, compile_task
+from ...control.revision import CONTROLLER_REVISION
 from ...env import ActionSet
 from ..common.progress import progress_bar
 from .config import GenerationConfig
@@ -75,6 +76,9 @@ def identity(compiled: CompiledTask, config: GenerationConfig, actions: ActionSe
              ) -> dict[str, Any]:
     """What makes a data set: two runs with equal identities make the same files.
 
+    ``controller`` is the controllers' revision (``control/revision.py``): the same seeds
+    make other transitions when a controller's results change.
+
     The task hash leaves out the ``learning`` section; of it, the decision rate and the time
     limit shape the episodes, so they are part of ``env`` here.
     """
@@ -85,6 +89,7 @@ def identity(compiled: CompiledTask, config: GenerationConfig, actions: ActionSe
     learning = compiled.task.learning
     return {
         "format_version": FORMAT_VERSION,
+        "controller": CONTROLLER_REVISION,
         "task": {"name": compiled.task.name, "hash": task_hash(compiled)},
         "env": {"starts": "any", "decision_hz": learning.decision_hz,
                 "horizon_s": learning.horizon_s},

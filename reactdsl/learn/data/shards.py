@@ -47,7 +47,7 @@ FORMAT = "reactdsl-offline-data"
 FORMAT_VERSION = 1
 METADATA = "metadata.json"
 LOCK = ".lock"
-IDENTITY_KEYS = ("format_version", "task", "env", "config", "actions")
+IDENTITY_KEYS = ("format_version", "controller", "task", "env", "config", "actions")
 """Metadata entries that must match for a run to continue an existing data set."""
 
 _SHARD_RE = re.compile(r"^shard-(\d{5,})\.npz$")

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from reactdsl.control.revision import CONTROLLER_REVISION
 from reactdsl.env import ActionSet
 from reactdsl.learn.data import generate, load_arrays, load_dataset, read_metadata
 from reactdsl.learn.data.shards import METADATA, shard_name
@@ -122,6 +123,7 @@ def test_ctrl_c_keeps_finished_shards_and_stops_workers(reference, tiny, lever, 
 
 KILL_SCRIPT = """
 import sys
+from reactdsl.control.revision import CONTROLLER_REVISION
 from reactdsl.env import ActionSet
 from reactdsl.learn.data import GenerationConfig, generate
 config, actions, task, out, build = sys.argv[1:]
@@ -195,6 +197,13 @@ def test_mismatch_is_refused(reference, tiny, lever, tmp_path):
     meta["task"]["hash"] = "0" * 64
     (out / METADATA).write_text(json.dumps(meta))
     with pytest.raises(ValueError, match=r"different task \(hash\)"):
+        run(lever, out, tiny)
+    # a data set of an older controller (before revisions were recorded: no entry)
+    meta = json.loads(before)
+    assert meta["controller"] == CONTROLLER_REVISION
+    del meta["controller"]
+    (out / METADATA).write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=r"different controller;"):
         run(lever, out, tiny)
 
 

@@ -82,7 +82,7 @@ def test_shard_contents_are_checked(tmp_path):
 
 
 def meta(**over) -> dict:
-    base = {"format": FORMAT, "format_version": FORMAT_VERSION,
+    base = {"format": FORMAT, "format_version": FORMAT_VERSION, "controller": 1,
             "task": {"name": "lever", "hash": "ab"}, "env": {"horizon_s": 60.0},
             "config": GenerationConfig(4, 3, (0, 2), 7, 1).to_json(),
             "actions": {"modes": ["a"], "configs": [[0.0]]}}
@@ -98,6 +98,8 @@ def test_identity_mismatch_names_what_differs(tmp_path):
         check_identity(meta(), meta(task={"name": "lever", "hash": "cd"}), tmp_path)
     with pytest.raises(ValueError, match="actions"):
         check_identity(meta(), meta(actions={"modes": ["a"], "configs": [[0.5]]}), tmp_path)
+    with pytest.raises(ValueError, match="different controller;"):
+        check_identity(meta(), meta(controller=2), tmp_path)
 
 
 def test_metadata_round_trip_and_refusals(tmp_path):

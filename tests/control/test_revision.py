@@ -1,0 +1,27 @@
+"""A re-recorded controller reference comes with a new controller revision."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+from reactdsl.control.revision import CONTROLLER_REVISION
+
+REFERENCE = Path(__file__).resolve().parent / "data" / "controller_reference.npz"
+
+# SHA-256 of the reference as recorded by each revision's controller; a revision whose
+# change left the reference as it was repeats the digest of the one before
+DIGESTS = {
+    1: "f9ab55d2c5cfe3beae6057ce3fa8bf46e06137aa857950d9e8446e6880f6a427",
+}
+
+
+def test_reference_belongs_to_this_revision():
+    digest = hashlib.sha256(REFERENCE.read_bytes()).hexdigest()
+    assert CONTROLLER_REVISION in DIGESTS, (
+        f"controller revision {CONTROLLER_REVISION} has no reference digest here; add "
+        f"{CONTROLLER_REVISION}: {digest!r} to DIGESTS")
+    assert digest == DIGESTS[CONTROLLER_REVISION], (
+        "the controller reference was re-recorded: the controllers' results changed, so bump "
+        "CONTROLLER_REVISION in reactdsl/control/revision.py (data sets of the old "
+        f"controllers must not resume) and add its digest {digest!r} to DIGESTS")
