@@ -147,7 +147,8 @@ class Controller:
         self.hard = HardRows(fns, self.plans, self.tau, self.null_space)
         self.collision_block = CollisionBarrier(collisions or None, self.barrier, self.observer,
                                                 self.null_space, self.braking_act)
-        self.target_block = SoftTarget(self.hard, self.w_slack, self.robot)
+        self.target_block = SoftTarget(self.hard, self.w_slack, self.robot,
+                                       np.array([c.wraps for c in compiled.world.coordinates]))
         self.blocks: tuple[Block, ...] = (
             self.hard, JointBox(self.bounds, self.tau, self.null_space), Governor(self.hard),
             self.collision_block, Regularisation(self.w_acc, self.w_zero, self.tau),

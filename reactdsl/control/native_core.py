@@ -98,7 +98,7 @@ class CSettings(ctypes.Structure):
 class CSpec(ctypes.Structure):
     _fields_ = [("s", CSettings), ("n_modes", _I), ("fns", _P), ("modes", _P), ("goal", _P),
                 ("goal_eq", _P), ("goal_rows", _I), ("neighbours", _P), ("box_table", _P),
-                ("accel", _P), ("accel_ns", _P), ("robot", _P), ("has_geometry", _I),
+                ("accel", _P), ("accel_ns", _P), ("robot", _P), ("wrap", _P), ("has_geometry", _I),
                 ("chain", CChain), ("ng", _I), ("npairs", _I), ("geo_joint", _P),
                 ("geo_place", _P), ("geo_local", _P), ("geo_center", _P), ("geo_frame", _P),
                 ("pair_a", _P), ("pair_b", _P), ("shape_kind", _P), ("shape_param", _P),
@@ -357,7 +357,8 @@ class NativeCore:
         spec = CSpec(s=s, n_modes=nm, fns=ctypes.addressof(fns), modes=ctypes.addressof(sigmas),
                     neighbours=self._arr(neighbours, np.uint8), box_table=self._arr(box),
                     accel=self._arr(b.accel), accel_ns=self._arr(ctl.null_space.accel),
-                    robot=self._arr(ctl.target_block.robot_float), max_rows=max_rows)
+                    robot=self._arr(ctl.target_block.robot_float),
+                    wrap=self._arr(ctl.target_block.wrap_float), max_rows=max_rows)
         self._goal_modes = frozenset(graph.goal)
         lib = compiled.constraints
         eqs = [np.full(lib.constraints[c].rows, lib.constraints[c].equality)

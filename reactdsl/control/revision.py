@@ -16,8 +16,10 @@ Revisions:
 1. The controller of commit c7eb7fc: braking spell after a failed main QP, hard position
    inequalities fixed by the equality rows left free. Data sets made before it have no
    ``controller`` entry.
+2. Configuration targets reach unbounded angles (continuous joints, a free base yaw) the
+   short way round, modulo 2π (``targets.config_error``); the reference did not move.
 """
 
 from __future__ import annotations
 
-CONTROLLER_REVISION = 1
+CONTROLLER_REVISION = 2

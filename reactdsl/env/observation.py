@@ -25,7 +25,7 @@ BOUND = 5.0
 class ObservationMap:
     def __init__(self, compiled: CompiledTask, horizon_s: float):
         coords = compiled.world.coordinates
-        self.wrap = np.array([not c.bounded and c.kind != "prismatic" for c in coords])
+        self.wrap = np.array([c.wraps for c in coords])
         unbounded = np.where(self.wrap, math.pi, 1.0)
         bounded = np.array([c.bounded for c in coords])
         self.lo = np.where(bounded, [c.lower if c.bounded else 0.0 for c in coords], -unbounded)

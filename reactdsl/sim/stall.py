@@ -30,7 +30,7 @@ import numpy as np
 from ..compiler import CompiledTask
 from ..control.collision import CollisionRows
 from ..control.rows import ModeRows
-from ..control.targets import ConfigTarget, ModeTarget, Target
+from ..control.targets import ConfigTarget, ModeTarget, Target, config_error
 from .state import State
 
 SPEED = 1e-3
@@ -128,6 +128,7 @@ class StallDiagnosis:
         self.rows = ModeRows.from_library(compiled.constraints)
         self.tol = compiled.task.controller.tolerance.position
         self.robot = np.array([c.owner != "object" for c in compiled.world.coordinates])
+        self.wrap = np.array([c.wraps for c in compiled.world.coordinates])
 
     def _eval(self, mode: int, state: State) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(f, J of the position rows, null-space basis N of the mode's equality rows)."""
@@ -150,7 +151,8 @@ class StallDiagnosis:
     def target_residual(self, state: State, target: Target) -> tuple[float, list[str]]:
         """(largest unmet residual, names of the unmet target constraints or coordinates)."""
         if isinstance(target, ConfigTarget):
-            err = np.where(self.robot, np.abs(state.q - target.q), 0.0)
+            err = np.where(self.robot, np.abs(config_error(state.q, target.q, self.wrap)),
+                           0.0)
             coords = self.compiled.world.coordinates
             names = [coords[i].name for i in np.flatnonzero(err > self.tol)]
             return float(err.max(initial=0.0)), names

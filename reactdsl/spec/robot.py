@@ -54,7 +54,9 @@ class PlanarLimits(Strict):
 
     x: Range = Field(default_factory=lambda: [-5.0, 5.0])
     y: Range = Field(default_factory=lambda: [-5.0, 5.0])
-    yaw: Range = Field(default_factory=lambda: [-3.14159265, 3.14159265])
+    yaw: Range | None = Field(
+        default=None, description="Yaw range (rad); null (the default): unbounded, the base "
+        "turns freely and a target yaw is reached the short way round.")
     velocity: PositiveFloat = Field(default=0.5, description="m/s and rad/s, per axis.")
     acceleration: PositiveFloat = Field(default=1.0, description="m/s² and rad/s², per axis.")
 

@@ -135,12 +135,15 @@ class _Builder:
                 lim = r.base.limits
                 lim = lim or PlanarLimits()
                 parent = 0
+                # an unbounded yaw is an angle like a continuous joint's (Coordinate.wraps)
+                yaw = lim.yaw or (-math.inf, math.inf)
                 for axis, jm, rng, placement in (("x", pin.JointModelPX(), lim.x, base),
                                                  ("y", pin.JointModelPY(), lim.y, None),
-                                                 ("yaw", pin.JointModelRZ(), lim.yaw, None)):
+                                                 ("yaw", pin.JointModelRZ(), yaw, None)):
+                    kind = "prismatic" if axis != "yaw" else \
+                        "revolute" if lim.yaw is not None else "continuous"
                     parent = self.joint(parent, jm, placement or pin.SE3.Identity(), Coordinate(
-                        f"{r.name}/base_{axis}", "base", r.name,
-                        "revolute" if axis == "yaw" else "prismatic",
+                        f"{r.name}/base_{axis}", "base", r.name, kind,
                         rng[0], rng[1], lim.velocity, lim.acceleration))
                 frame = _add_frame(self.model, f"{r.name}/base", parent, pin.SE3.Identity())
                 base = pin.SE3.Identity()

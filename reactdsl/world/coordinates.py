@@ -34,3 +34,9 @@ class Coordinate:
     @property
     def bounded(self) -> bool:
         return math.isfinite(self.lower) and math.isfinite(self.upper)
+
+    @property
+    def wraps(self) -> bool:
+        """An unbounded angle (a continuous joint, a free base yaw): θ and θ + 2π are the
+        same configuration, so a distance to a target angle is taken modulo 2π."""
+        return not self.bounded and self.kind != "prismatic"

@@ -93,11 +93,31 @@ goal: {{mode: {{}}, region: [{{position: {{frame: pr2/base_link, lower: [0, null
     roll = w.coordinates[w.index("pr2/r_forearm_roll_joint")]
     assert roll.kind == "continuous" and roll.lower == -math.inf
     assert w.coordinates[0].lower == -3.0
+    # no yaw range: the base turns freely, an angle that wraps like a continuous joint
+    yaw = w.coordinates[2]
+    assert (yaw.kind, yaw.lower, yaw.upper, yaw.wraps) == ("continuous", -math.inf, math.inf,
+                                                            True)
+    assert not w.coordinates[0].wraps
     q = np.zeros(w.nq)
     q[:3] = [0.5, -0.25, math.pi / 2]
     base = _frame(w, "pr2/base_footprint", q)
     np.testing.assert_allclose(base.translation, [1.5, 1.75, 0.0], atol=1e-12)
     np.testing.assert_allclose(base.rotation, pin.rpy.rpyToMatrix(0, 0, math.pi / 2), atol=1e-12)
+
+
+def test_planar_base_with_a_yaw_range_is_bounded() -> None:
+    task = _task(f"""
+name: mobile
+robots:
+  - name: pr2
+    urdf: {PR2}
+    base: {{joint: planar, limits: {{yaw: [-1.0, 2.0]}}}}
+    joints: {{active: [torso_lift_joint]}}
+start: {{mode: {{}}}}
+goal: {{mode: {{}}, region: [{{position: {{frame: pr2/base_link, lower: [0, null, null]}}}}]}}
+""")
+    yaw = assemble(task, TASKS).coordinates[2]
+    assert (yaw.kind, yaw.lower, yaw.upper, yaw.wraps) == ("revolute", -1.0, 2.0, False)
 
 
 @pytest.mark.parametrize("name", ["dual", "delta", "pr2"])

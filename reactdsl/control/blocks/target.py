@@ -7,7 +7,8 @@ midpoint, damped as ``HardRows.all_rows`` makes them:
     inequalities:  D q̈ − ε ≤ e,  ε ≥ 0,  cost w_s ‖ε‖²   (one slack each)
 
 k_q': w_s ‖q̈_r + Kp (q_r − q'_r) + Kd q̇_r‖² on the robot coordinates r (objects move only
-through constraints). In ½xᵀHx + gᵀx form a least-squares term adds 2 w_s MᵀM to H and
+through constraints); for an unbounded angle q_r − q'_r is taken modulo 2π, in [−π, π]
+(``targets.config_error``). In ½xᵀHx + gᵀx form a least-squares term adds 2 w_s MᵀM to H and
 −2 w_s Mᵀm to g.
 """
 
@@ -15,16 +16,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..targets import ConfigTarget
+from ..targets import ConfigTarget, config_error
 from .hard_rows import HardRows
 from .stack import Rows, Stack
 
 
 class SoftTarget:
-    def __init__(self, hard: HardRows, w_slack: float, robot: np.ndarray):
+    def __init__(self, hard: HardRows, w_slack: float, robot: np.ndarray, wrap: np.ndarray):
         self.hard = hard
         self.w_slack = w_slack
         self.robot_float = robot.astype(float)
+        self.wrap = np.asarray(wrap, dtype=bool)
+        self.wrap_float = self.wrap.astype(float)
         self.robot_rows = np.eye(len(robot))[robot]
         self.kp, self.kd = hard.kp, hard.kd
 
@@ -34,7 +37,8 @@ class SoftTarget:
             target = stack.target
             assert isinstance(target, ConfigTarget)
             # M = the robot rows of the identity: Mᵀm is m on the robot coordinates, 0 else
-            m_all = -self.kp * (stack.qm - target.q) - self.kd * stack.qdm
+            m_all = -self.kp * config_error(stack.qm, target.q, self.wrap) \
+                - self.kd * stack.qdm
             stack.add_gradient(-(2 * w * (m_all * self.robot_float)))
             stack.least_squares.append((self.robot_rows, w))
             stack.target_rows = len(self.robot_rows)

@@ -160,6 +160,7 @@ typedef struct {
     const double *accel;         /* nq: acceleration bounds */
     const double *accel_ns;      /* nq: max(accel, 1e-12) (NullSpace.accel) */
     const double *robot;         /* nq: 1.0 for robot coordinates */
+    const double *wrap;          /* nq: 1.0 for unbounded angles (q - q' taken modulo 2 pi) */
     int has_geometry;
     rd_chain chain;
     int ng, npairs;
@@ -178,7 +179,7 @@ typedef struct {
     rd_settings s;
     rd_fn *fns;
     rd_sigma *modes;
-    const double *box_table, *accel, *accel_ns, *robot;
+    const double *box_table, *accel, *accel_ns, *robot, *wrap;
     double *box_coupled;         /* nq x 9: the table with coupled designs */
     rd_geometry geo_store;
     rd_geometry *geo;            /* NULL: no collision rows */

@@ -51,6 +51,7 @@ rd_core *rd_core_new(const rd_spec *sp) {
     c->accel = sp->accel;
     c->accel_ns = sp->accel_ns;
     c->robot = sp->robot;
+    c->wrap = sp->wrap;
     int n = sp->s.nq, R = sp->max_rows > n ? sp->max_rows : n, P = sp->max_pairs + 1;
     int G = sp->max_geoms + 1, S = sp->max_slots + 1, W = R > P ? R : P;
     size_t d = sizeof(double);

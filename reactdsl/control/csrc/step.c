@@ -14,9 +14,12 @@
    The numbers follow the Python reference operation for operation where the order of
    floating-point operations is visible (elementwise work); dot products run left to right
    (numpy's BLAS may sum in another order: differences in the last bits). */
+#include <math.h>
 #include <stdlib.h>
 
 #include "core.h"
+
+static const double RD_TWO_PI = 6.283185307179586; /* 2 pi as numpy's 2 * np.pi */
 
 /* ---- rows of a mode ------------------------------------------------------------------ */
 
@@ -509,7 +512,11 @@ static int soft_target(rd_core *c, const rd_plan *plan, const double *qm, const 
     *m_count = 0;
     if (plan->config) {
         for (int j = 0; j < n; ++j) {
-            double mj = -c->s.kp * (qm[j] - plan->q_t[j]) - c->s.kd * qdm[j];
+            double e = qm[j] - plan->q_t[j];
+            /* an unbounded angle goes the short way (targets.config_error); nearbyint
+               rounds half to even, as numpy's round does */
+            if (c->wrap[j] != 0.0) e -= RD_TWO_PI * nearbyint(e / RD_TWO_PI);
+            double mj = -c->s.kp * e - c->s.kd * qdm[j];
             f[j] = f[j] - ws2 * (mj * c->robot[j]);
             H[(long)nx * j + j] += ws2 * c->robot[j];
             *m_count += c->robot[j] != 0.0;
