@@ -10,6 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from reactdsl.cli import app
+from reactdsl.control.revision import CONTROLLER_REVISION
 
 ROOT = Path(__file__).resolve().parents[1]
 LEVER = str(ROOT / "tasks" / "lever.yaml")
@@ -82,6 +83,7 @@ def test_evaluate_reports_json(trained: Path, tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     s = json.loads(report.read_text())["summary"]
     assert s["trials"] == 2 and 0.0 <= s["success_rate"] <= 1.0 and s["rollout"] is False
+    assert s["controller_revision"] == CONTROLLER_REVISION
 
 
 def test_evaluate_takes_the_rollout_size_from_the_command_line(trained: Path,

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..control.revision import CONTROLLER_REVISION
 from .common.progress import progress_bar
 from .episode import EpisodeResult
 
@@ -61,7 +62,9 @@ class Evaluation:
             "clipped_steps": int(sum(r.clipped for r in self.trials)),
             "min_distance_m": float(min((r.min_distance for r in self.trials), default=np.inf)),
             **self._stalls(),
-            "wall_s": self.wall_s, "workers": self.workers, **self.extra,
+            "wall_s": self.wall_s, "workers": self.workers,
+            # which controllers made these figures (control/revision.py)
+            "controller_revision": CONTROLLER_REVISION, **self.extra,
         }
 
     def _stalls(self) -> dict[str, Any]:

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..control.revision import CONTROLLER_REVISION
 from .planner import PlannerConfig
 
 
@@ -64,6 +65,7 @@ class PlannerEvaluation:
             "planning_plus_execution_s": mean([r.planning_s + r.exec_time_s for r in ok]),
             "nodes_mean": mean([r.nodes for r in self.trials]),
             "wall_s": self.wall_s, "workers": self.workers,
+            "controller_revision": CONTROLLER_REVISION,
         }
 
     def to_json(self) -> dict[str, Any]:
