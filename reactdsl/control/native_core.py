@@ -39,6 +39,7 @@ import numpy as np
 from ..codegen import CodegenError, Compiler, default_cache_root
 from . import native
 from .barrier import CAPACITY_RESERVE, MIN_BRAKING, SPEED_HORIZON
+from .blocks.equality_governor import SHARE as EQUALITY_SHARE
 from .blocks.governor import GOVERNOR_STEP
 from .blocks.hard_rows import GOVERNOR_HORIZON
 from .capacity import FIXED_TOL, RANK_TOL, REFRESH
@@ -87,7 +88,7 @@ class CChain(ctypes.Structure):
 _SETTINGS = ("tau kp kd dt w_acc w_slack w_zero margin zone tau_c activation braking_act "
              "fraction min_braking reserve horizon limit_fraction rank_tol fixed_tol").split()
 _SETTINGS2 = ("gov_horizon gov_step obs_max_dt obs_max_corr obs_smooth brake_weight "
-              "equality_weight tol_p tol_v goal_tol").split()
+              "equality_weight tol_p tol_v goal_tol eq_share").split()
 
 
 class CSettings(ctypes.Structure):
@@ -353,6 +354,7 @@ class NativeCore:
                      obs_max_corr=MAX_CORRECTION, obs_smooth=SMOOTHING,
                      brake_weight=BRAKE_SLACK_WEIGHT, equality_weight=EQUALITY_WEIGHT,
                      tol_p=tol.position, tol_v=tol.velocity, goal_tol=tol.position,
+                     eq_share=EQUALITY_SHARE,
                      fast=1, brake_hold=ctl.brake_hold)
         spec = CSpec(s=s, n_modes=nm, fns=ctypes.addressof(fns), modes=ctypes.addressof(sigmas),
                     neighbours=self._arr(neighbours, np.uint8), box_table=self._arr(box),

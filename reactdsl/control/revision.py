@@ -18,8 +18,11 @@ Revisions:
    ``controller`` entry.
 2. Configuration targets reach unbounded angles (continuous joints, a free base yaw) the
    short way round, modulo 2π (``targets.config_error``); the reference did not move.
+3. The equality governor (``blocks/equality_governor.py``): rows that slow the motion
+   whose velocity products σ's equalities must cancel; the reference did not move (no
+   reference step needs them).
 """
 
 from __future__ import annotations
 
-CONTROLLER_REVISION = 2
+CONTROLLER_REVISION = 3

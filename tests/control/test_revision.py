@@ -14,6 +14,7 @@ REFERENCE = Path(__file__).resolve().parent / "data" / "controller_reference.npz
 DIGESTS = {
     1: "f9ab55d2c5cfe3beae6057ce3fa8bf46e06137aa857950d9e8446e6880f6a427",
     2: "f9ab55d2c5cfe3beae6057ce3fa8bf46e06137aa857950d9e8446e6880f6a427",
+    3: "f9ab55d2c5cfe3beae6057ce3fa8bf46e06137aa857950d9e8446e6880f6a427",
 }
 
 

@@ -11,6 +11,9 @@ block                  contributes                                 C function (c
 ``JointBox``           the box lb ≤ q̈ ≤ ub of the joint limits      ``joint_box``
 ``Governor``           rows that slow the motion feeding an         ``governor_rows``
                        inequality's velocity-product term
+``EqualityGovernor``   rows that slow the motion whose velocity     ``equality_governor``
+                       products the equalities must cancel, before
+                       they need more than the box (``governor``)
 ``CollisionBarrier``   the collision rows ``−J_d q̈ ≤ …``            ``collision_barrier``
                        (``collision``) and the drift observer
 ``Regularisation``     w_a‖q̈‖² + w_0‖q̈ + q̇/τ‖²                    ``regularisation``
@@ -24,6 +27,7 @@ which of the named row groups stay hard, become least squares or turn soft.
 """
 
 from .collision_barrier import CollisionBarrier
+from .equality_governor import EqualityGovernor
 from .governor import Governor
 from .hard_rows import HardRows
 from .joint_box import JointBox
@@ -31,5 +35,5 @@ from .regularisation import Regularisation
 from .stack import Block, Rows, Stack
 from .target import SoftTarget
 
-__all__ = ["Block", "CollisionBarrier", "Governor", "HardRows", "JointBox", "Regularisation",
+__all__ = ["Block", "CollisionBarrier", "EqualityGovernor", "Governor", "HardRows", "JointBox", "Regularisation",
            "Rows", "SoftTarget", "Stack"]

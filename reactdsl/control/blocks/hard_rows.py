@@ -102,4 +102,6 @@ class HardRows:
                 stack.hot = Hot(idx, rows[idx], drift[hot], left[hot])
         plan = stack.plan
         stack.add("equality", Rows(rows[plan.eq], rhs[plan.eq]))
+        # their velocity products, −f̈₀ and −ġ₀ (``EqualityGovernor``)
+        stack.eq_drift = -np.concatenate((fdd0.ravel(), gd0.ravel()))[plan.eq]
         stack.add("inequality", Rows(rows[plan.ineq], rhs[plan.ineq]))

@@ -68,6 +68,8 @@ class Stack:
     min_distance: float = np.inf
     hot: Any = None
     """What ``HardRows`` leaves for the ``Governor`` (``hard_rows.Hot``, or None)."""
+    eq_drift: np.ndarray | None = None
+    """The velocity products −f̈₀, −ġ₀ of the ``equality`` rows (``EqualityGovernor``)."""
 
     @property
     def n(self) -> int:

@@ -94,6 +94,7 @@ typedef struct {
     double brake_weight, equality_weight;        /* fallback.py */
     double tol_p, tol_v;                         /* controller tolerance (tracking.py) */
     double goal_tol;                             /* goal.py: position tolerance */
+    double eq_share;                             /* equality_governor.SHARE */
     int fast;                    /* 1: step.c's box bound and low-rank projector (0: as Python) */
     int brake_hold;              /* Controller.brake_hold: steps of a braking spell */
 } rd_settings;
@@ -196,6 +197,8 @@ typedef struct {
     int last_h_n;
     /* work buffers */
     double *rows, *rhs, *trows, *trhs, *gov, *gov_rhs, *gov_drift, *gov_left;
+    double *eqg_work, *eqg_y, *eqg_pinv, *eqg_b;   /* equality governor: Jacobi rows, y*,
+                                                     A_s+, the rows' velocity products */
     int *gov_idx;
     double *qm, *qdm, *lb, *ub, *qdd;
     double *cap, *a_k, *tmp;

@@ -18,7 +18,8 @@ void rd_core_free(rd_core *c) {
                     c->ns.work,
                     c->obs.dd, c->obs.pred, c->obs.err, c->obs.dd_stamp, c->obs.pred_stamp,
                     c->obs.err_stamp, c->last_h, c->rows, c->rhs, c->trows, c->trhs, c->gov,
-                    c->gov_rhs, c->gov_drift, c->gov_left, c->gov_idx, c->qm, c->qdm, c->lb,
+                    c->gov_rhs, c->gov_drift, c->gov_left, c->gov_idx, c->eqg_work, c->eqg_y,
+                    c->eqg_pinv, c->eqg_b, c->qm, c->qdm, c->lb,
                     c->ub, c->qdd, c->cap, c->a_k, c->tmp, c->fixed,
                     c->oMi, c->J, c->dJ, c->V, c->oMg, c->results, c->vs, c->centers, c->vel,
                     c->wr, c->active, c->act, c->speed, c->d, c->jd, c->dd, c->drift, c->xa,
@@ -76,8 +77,13 @@ rd_core *rd_core_new(const rd_spec *sp) {
     c->rhs = zalloc(R, d);
     c->trows = zalloc((size_t)R * n, d);
     c->trhs = zalloc(R, d);
-    c->gov = zalloc((size_t)R * n, d);
-    c->gov_rhs = zalloc(R, d);
+    /* governor rows: the hot inequalities (<= R), then the equality governor's (<= n) */
+    c->gov = zalloc((size_t)(R + n) * n, d);
+    c->gov_rhs = zalloc(R + n, d);
+    c->eqg_work = zalloc((size_t)R * (n + R + 1), d);
+    c->eqg_y = zalloc(n, d);
+    c->eqg_pinv = zalloc((size_t)n * R, d);
+    c->eqg_b = zalloc(R, d);
     c->gov_drift = zalloc(R, d);
     c->gov_left = zalloc(R, d);
     c->gov_idx = zalloc(R, sizeof(int));
@@ -118,7 +124,7 @@ rd_core *rd_core_new(const rd_spec *sp) {
     c->keep = zalloc(P, sizeof(int));
     c->mslot = zalloc(G, sizeof(int));
     c->pairs = zalloc(P, sizeof(int));
-    int soft_rows = 2 * R + P;
+    int soft_rows = 2 * R + n + P;
     c->soft = zalloc((size_t)soft_rows * n, d);
     c->u_all = zalloc(soft_rows, d);
     c->soft_rhs = zalloc(P, d);

@@ -135,6 +135,12 @@ static int hard_rows(rd_core *c, int mode, const double *qm, const double *qdm, 
     rd_fn *f = c->fns + m->fn;
     const double *F = f->dense[0], *Fd = f->dense[2], *F0 = f->dense[3];
     ns_update(c, mode, rows);
+    /* the velocity products of the equality rows, for the equality governor */
+    const double *G0 = f->dense[6];
+    for (int r = 0; r < m->n_eq; ++r) {
+        int i = m->eq_rows[r];
+        c->eqg_b[r] = i < m->nf ? -F0[i] : -G0[i - m->nf];
+    }
     *n_hot = 0;
     if (!m->n_pin) return 0;
     int K = m->n_pin;
@@ -209,6 +215,118 @@ static int governor_rows(rd_core *c, int mode, const double *qm, const double *q
                               low + c->s.reserve * fabs(low));
     }
     return 0;
+}
+
+/* ---- equality governor rows (blocks/equality_governor.py) -------------------------- */
+
+/* y* = A_s+ b0 and A_s+ (n x me, row k in c->eqg_pinv + me k) of sigma's equality rows in
+   the scaled coordinates y = qdd / a, b0 their velocity products (c->eqg_b): one-sided
+   Jacobi (as rd_projector) on the rows of [A_s | I | b0], so that the rotated rows are
+   s_i v_i' beside R and R b0 (A_s = R' S V');
+   then A_s+ = sum_i v_i R_i / s_i over the s_i above rank_tol s_max. */
+static void least_norm_share(rd_core *c, const rd_sigma *m) {
+    int n = c->s.nq, me = m->n_eq, w = n + me + 1;
+    double *U = c->eqg_work;
+    for (int i = 0; i < me; ++i) {
+        double *ui = U + (long)w * i;
+        const double *ri = c->rows + (long)n * m->eq_rows[i];
+        for (int j = 0; j < n; ++j) ui[j] = ri[j] * c->accel_ns[j];
+        for (int j = 0; j < me; ++j) ui[n + j] = i == j ? 1.0 : 0.0;
+        ui[n + me] = c->eqg_b[i];
+    }
+    for (int sweep = 0; sweep < 60; ++sweep) {
+        int rotated = 0;
+        for (int i = 0; i < me - 1; ++i) {
+            double *ri = U + (long)w * i;
+            for (int k = i + 1; k < me; ++k) {
+                double *rk = U + (long)w * k;
+                double alpha = 0.0, beta = 0.0, gamma = 0.0;
+                for (int j = 0; j < n; ++j) {
+                    alpha += ri[j] * ri[j];
+                    beta += rk[j] * rk[j];
+                    gamma += ri[j] * rk[j];
+                }
+                if (gamma == 0.0 || fabs(gamma) <= 1e-15 * sqrt(alpha * beta)) continue;
+                double zeta = (beta - alpha) / (2.0 * gamma);
+                double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                double cs = 1.0 / sqrt(1.0 + t * t), sn = cs * t;
+                for (int j = 0; j < w; ++j) {
+                    double x = ri[j], y = rk[j];
+                    ri[j] = cs * x - sn * y;
+                    rk[j] = sn * x + cs * y;
+                }
+                rotated = 1;
+            }
+        }
+        if (!rotated) break;
+    }
+    double smax = 0.0;
+    for (int i = 0; i < me; ++i) {
+        double s = 0.0;
+        for (int j = 0; j < n; ++j) s += U[(long)w * i + j] * U[(long)w * i + j];
+        smax = rd_mx(smax, sqrt(s));
+    }
+    double floor = c->s.rank_tol * rd_mx(smax, 1e-300);
+    double *y = c->eqg_y, *pinv = c->eqg_pinv;
+    for (int k = 0; k < n; ++k) y[k] = 0.0;
+    for (int k = 0; k < n * me; ++k) pinv[k] = 0.0;
+    for (int i = 0; i < me; ++i) {
+        const double *ui = U + (long)w * i;
+        double s2 = 0.0;
+        for (int j = 0; j < n; ++j) s2 += ui[j] * ui[j];
+        if (!(sqrt(s2) > floor)) continue;
+        /* s_i v_i = ui[0..n), so v_i / s_i = ui / s_i^2 */
+        for (int k = 0; k < n; ++k) {
+            double vk = ui[k] / s2;
+            y[k] += vk * ui[n + me];
+            for (int r = 0; r < me; ++r) pinv[(long)me * k + r] += vk * ui[n + r];
+        }
+    }
+}
+
+/* Appends to c->gov (after the n_gov rows there) the rows of the coordinates whose share
+   |y*_k| exceeds eq_share: sign(y*_k) (A_s+)_k D qdd <= -(|y*_k| - share)/tau, D = -2 dJ on
+   the position equality rows (J at q + h qd, t + h), raised to what the box allows. Returns
+   their number, or -1 when the mode function failed. */
+static int equality_governor(rd_core *c, int mode, const double *qm, const double *qdm,
+                             double tm, int n_gov) {
+    const rd_sigma *m = c->modes + mode;
+    int n = c->s.nq, me = m->n_eq;
+    if (!me) return 0;
+    least_norm_share(c, m);
+    double share = c->s.eq_share;
+    int hot = 0;
+    for (int k = 0; k < n; ++k) hot += fabs(c->eqg_y[k]) > share;
+    if (!hot) return 0;
+    rd_fn *f = c->fns + m->fn;
+    double h = c->s.gov_step, tau = c->s.tau;
+    double *qh = c->tmp;
+    for (int j = 0; j < n; ++j) qh[j] = qm[j] + h * qdm[j];
+    if (rd_fn_eval(f, qh, qdm, tm + h)) return -1;
+    const double *J2 = f->dense[1];
+    int added = 0;
+    for (int k = 0; k < n; ++k) {
+        double yk = c->eqg_y[k];
+        if (!(fabs(yk) > share)) continue;
+        double sign = yk > 0.0 ? 1.0 : -1.0;
+        const double *pk = c->eqg_pinv + (long)me * k;
+        double *row = c->gov + (long)n * (n_gov + added);
+        for (int j = 0; j < n; ++j) {
+            double s = 0.0;
+            for (int r = 0; r < me; ++r) {
+                int i = m->eq_rows[r];
+                if (i >= m->nf) continue;          /* velocity-level rows: D = 0 */
+                s += pk[r] * (-2.0 * (J2[(long)m->nf * j + i] - c->rows[(long)n * i + j]) / h);
+            }
+            row[j] = sign * s;
+        }
+        double low = 0.0;
+        for (int j = 0; j < n; ++j) low += rd_mn(row[j] * c->lb[j], row[j] * c->ub[j]);
+        c->gov_rhs[n_gov + added] = rd_mx(-(fabs(yk) - share) / tau,
+                                          low + c->s.reserve * fabs(low));
+        ++added;
+    }
+    return added;
 }
 
 /* ---- collision rows (blocks/collision_barrier.py; collision.py, barrier.py) ----------- */
@@ -637,6 +755,9 @@ int rd_controller_step(rd_core *c, int mode, const rd_plan *plan, const double *
     if (hard_rows(c, mode, c->qm, c->qdm, tm, &n_gov)) return -1;
     joint_box(c, q, qd);
     if (governor_rows(c, mode, c->qm, c->qdm, tm, n_gov)) return -1;
+    int n_eqg = equality_governor(c, mode, c->qm, c->qdm, tm, n_gov);
+    if (n_eqg < 0) return -1;
+    n_gov += n_eqg;
     double min_d = INFINITY;
     int coll = collision_barrier(c, mode, q, qd, t, flat, &min_d);
     if (coll < 0) return -1;

@@ -99,7 +99,7 @@ def test_identity_mismatch_names_what_differs(tmp_path):
     with pytest.raises(ValueError, match="actions"):
         check_identity(meta(), meta(actions={"modes": ["a"], "configs": [[0.5]]}), tmp_path)
     with pytest.raises(ValueError, match="different controller;"):
-        check_identity(meta(), meta(controller=3), tmp_path)
+        check_identity(meta(), meta(controller=99), tmp_path)
 
 
 def test_metadata_round_trip_and_refusals(tmp_path):
