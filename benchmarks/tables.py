@@ -47,8 +47,28 @@ def _write(path: Path, data: dict) -> None:
     atomic_write_text(path, json.dumps(data, indent=1) + "\n")
 
 
+class RecipeMismatch(ValueError):
+    """A kept policy or evaluation was made with another recipe than the one asked for."""
+
+
+def _check_recipe(where: Path, kept: dict | None, wanted: dict) -> None:
+    """Refuse a kept ``train.preset`` (the recipe as applied) that differs from ``wanted``:
+    the run folders and report names do not encode episodes or epochs, so keeping it would
+    put another recipe's policy in the table."""
+    if kept is None:
+        return
+    differ = sorted(k for k in wanted.keys() | kept.keys()
+                    if json.dumps(kept.get(k)) != json.dumps(wanted.get(k)))
+    if differ:
+        what = ", ".join(f"{k} {kept.get(k)!r}, asked {wanted.get(k)!r}" for k in differ)
+        raise RecipeMismatch(f"{where} was made with another recipe ({what}); give the same "
+                             "options as that run, or another --out / --runs")
+
+
 def policy_runs(task: Path, args, out: Path) -> list[dict]:
     """Train (or keep) and evaluate (or keep) the K policies; their summaries."""
+    from dataclasses import replace
+
     from reactdsl.compiler import compile_task
     from reactdsl.learn.evaluate import evaluate
     from reactdsl.learn.policy import RolloutConfig
@@ -63,11 +83,15 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     # masked policies and their reports sit beside the unmasked ones, never in their place
     tag = "-masked" if masked else ""
     rollout = RolloutConfig.from_spec(compiled.task.learning, enabled=args.rollout)
+    # the recipe as train() applies it (preset, the task's learning block, the overrides)
+    wanted = json.loads(json.dumps(
+        replace(PRESETS[args.preset].for_task(compiled.task), **overrides).to_json()))
     summaries = []
     for s in range(args.k):
         report = out / f"policy-seed{s}{tag}.json"
         kept = json.loads(report.read_text())["summary"] if report.is_file() else None
         if kept is not None and (kept["seed"], kept["trials"]) == (args.seed, args.trials):
+            _check_recipe(report, (kept.get("train") or {}).get("preset"), wanted)
             say(f"{task.stem}: policy seed {s}: evaluation kept ({report})")
             summaries.append(kept)
             continue
@@ -79,6 +103,7 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
                else default_out_dir(compiled, s, args.preset + tag))
         train_json = run / "train.json"
         if (run / "policy.zip").is_file() and train_json.is_file():
+            _check_recipe(run, json.loads(train_json.read_text()).get("preset"), wanted)
             say(f"{task.stem}: policy seed {s}: trained policy kept ({run})")
         else:
             say(f"{task.stem}: policy seed {s}: training ({args.preset}) -> {run}")
@@ -151,11 +176,19 @@ def _stats(xs: list[float]) -> dict | None:
 
 
 def _preset_name(summary: dict, default: str) -> str:
-    """The preset a policy was trained with (its evaluation's ``train.preset``), with
-    ", masked" for the reachable-action mask."""
+    """The preset a policy was trained with (its evaluation's ``train.preset``), with its
+    episodes and epochs where they differ from the named preset's, and ", masked" for the
+    reachable-action mask."""
+    from reactdsl.learn.train import PRESETS
+
     train = summary.get("train") or {}
     preset = train.get("preset")
     name = str(preset["name"]) if isinstance(preset, dict) and preset.get("name") else default
+    named = PRESETS.get(name)
+    if isinstance(preset, dict) and named is not None:
+        for key in ("episodes", "epochs"):
+            if preset.get(key) is not None and preset.get(key) != getattr(named, key):
+                name += f", {preset[key]} {key}"
     return name + (", masked" if train.get("action_mask") == "reachable" else "")
 
 
@@ -224,7 +257,10 @@ def main(argv: list[str] | None = None) -> int:
         if not task.is_file():
             p.error(f"no task file {task}")
         out = args.out / task.stem
-        pols = policy_runs(task, args, out)
+        try:
+            pols = policy_runs(task, args, out)
+        except RecipeMismatch as e:
+            p.error(str(e))
         planner = planner_run(task, args, out) if args.planner else {}
         presets = sorted({_preset_name(s, args.preset) for s in pols}) or [args.preset]
         rows[task.stem] = {

@@ -8,6 +8,8 @@ import json
 import time
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -27,7 +29,7 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
     assert tables.main(argv) == 0
     first = capsys.readouterr()
     assert "Table I" in first.out and "Table II" in first.out
-    assert "| lever (K = 1, quick) |" in first.out
+    assert "| lever (K = 1, quick, 2 episodes, 1 epochs) |" in first.out
     res = json.loads((tmp_path / "out" / "tables.json").read_text())["lever"]
     assert res["k"] == 1 and len(res["policies"]) == 1
     pol = json.loads((tmp_path / "out" / "lever" / "policy-seed0.json").read_text())
@@ -47,13 +49,23 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
     assert tables.main([*argv, "--kept-only", "--k", "2"]) == 0
     third = capsys.readouterr()
     assert "policy seed 1: no evaluation" in third.err and "planner: kept" in third.err
-    assert "| lever (K = 1, quick) |" in third.out
+    assert "| lever (K = 1, quick, 2 episodes, 1 epochs) |" in third.out
     assert json.loads((tmp_path / "out" / "tables.json").read_text())["lever"]["success"] == \
         res["success"]
     empty = tmp_path / "empty"
     assert tables.main([*argv, "--kept-only", "--out", str(empty)]) == 0
     fourth = capsys.readouterr()
     assert "| lever (K = 0, quick) |" in fourth.out
+    # a kept evaluation or policy of another recipe is refused, not put in the table
+    for where in ("--out", "--runs"):
+        other = [*argv, "--episodes", "3"]
+        if where == "--runs":
+            other += ["--out", str(tmp_path / "out2")]
+        with pytest.raises(SystemExit) as exc:
+            tables.main(other)
+        assert exc.value.code == 2
+        err = capsys.readouterr().err
+        assert "another recipe (episodes 2, asked 3)" in err, err
 
 
 def test_masked_policies_get_their_own_reports_and_column_head(tmp_path: Path, capsys) -> None:
@@ -63,7 +75,7 @@ def test_masked_policies_get_their_own_reports_and_column_head(tmp_path: Path, c
             "--action-mask", "reachable", "--out", str(tmp_path / "out"),
             "--runs", str(tmp_path / "runs")]
     assert tables.main(argv) == 0
-    assert "| lever (K = 1, quick, masked) |" in capsys.readouterr().out
+    assert "| lever (K = 1, quick, 2 episodes, 1 epochs, masked) |" in capsys.readouterr().out
     assert (tmp_path / "runs" / "lever" / "policy-seed0-quick-masked" / "policy.zip").is_file()
     pol = json.loads((tmp_path / "out" / "lever" / "policy-seed0-masked.json").read_text())
     assert pol["summary"]["train"]["action_mask"] == "reachable"
