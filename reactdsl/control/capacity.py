@@ -64,6 +64,9 @@ class NullSpace:
         self.accel = np.ascontiguousarray(np.maximum(np.asarray(accel, dtype=float), 1e-12))
         self.projector: np.ndarray | None = None
         """P (n × n), or None when the mode has no equality rows (P = I)."""
+        self.pinv: np.ndarray | None = None
+        """A_s⁺ = V_r Σ_r⁻¹ U_rᵀ (n × m), the pseudo-inverse of the scaled equality rows from
+        the same SVD as P (``blocks.equality_governor``); None with P."""
         self._key: object = None
         self._age = 0
         self._coords: np.ndarray | None = None
@@ -85,11 +88,13 @@ class NullSpace:
         if select is not None:
             a_rows = a_rows[select]
         if not len(a_rows):
-            self.projector = None
+            self.projector = self.pinv = None
             return
-        _, s, vt = np.linalg.svd(a_rows * self.accel, full_matrices=False)
-        vr = vt[s > RANK_TOL * max(float(s[0]), 1e-300)]
+        u, s, vt = np.linalg.svd(a_rows * self.accel, full_matrices=False)
+        keep = s > RANK_TOL * max(float(s[0]), 1e-300)
+        vr = vt[keep]
         self.projector = np.ascontiguousarray(np.eye(a_rows.shape[1]) - vr.T @ vr)
+        self.pinv = (vr.T / s[keep]) @ u[:, keep].T
         self._p_addr = self.projector.ctypes.data
 
     @property

@@ -10,7 +10,8 @@ import pytest
 
 from reactdsl.compiler import compile_task
 from reactdsl.control import native_core
-from reactdsl.control.blocks.equality_governor import SHARE, least_norm_share
+from reactdsl.control.blocks.equality_governor import SHARE
+from reactdsl.control.capacity import NullSpace
 from reactdsl.control.controller import Controller
 from reactdsl.control.targets import ModeTarget
 from reactdsl.env.starts import StartSampler
@@ -19,17 +20,22 @@ from reactdsl.sim.state import State
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def test_least_norm_share_is_the_scaled_least_norm_solution():
+def test_the_null_space_keeps_the_scaled_pseudo_inverse():
+    """NullSpace.pinv: A_s⁺ of A diag(a), so y* = A_s⁺ b is the least-norm y with
+    A diag(a) y = b; the rank cut drops the dependent row's direction."""
     rng = np.random.default_rng(3)
     a = rng.uniform(0.5, 4.0, 9)
     rows = rng.normal(size=(4, 9))
-    rows[3] = rows[0] + rows[1]                   # rank 3: the rank cut drops a direction
+    rows[3] = rows[0] + rows[1]
     b = rows @ rng.normal(size=9)                 # consistent
-    y, pinv = least_norm_share(rows, b, a)
-    want = np.linalg.lstsq(rows * a, b, rcond=None)[0]
-    np.testing.assert_allclose(y, want, atol=1e-12)
+    ns = NullSpace(a)
+    ns.update(rows)
+    y = ns.pinv @ b
+    np.testing.assert_allclose(y, np.linalg.lstsq(rows * a, b, rcond=None)[0], atol=1e-12)
     np.testing.assert_allclose((rows * a) @ y, b, atol=1e-12)
-    np.testing.assert_allclose(pinv, np.linalg.pinv(rows * a, rcond=1e-9), atol=1e-12)
+    np.testing.assert_allclose(ns.pinv, np.linalg.pinv(rows * a, rcond=1e-9), atol=1e-12)
+    ns.update(rows[:0])
+    assert ns.pinv is None and ns.projector is None
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +65,7 @@ def test_a_fast_held_door_gets_governor_rows_and_the_core_agrees(pr2):
     py = Controller(pr2)
     want = py.step(s.mode, target, s.q, s.qd, s.t)
     stack = py.last_stack
-    y, _ = least_norm_share(stack.groups["equality"].rows, stack.eq_drift, py.bounds.accel)
+    y = py.null_space.pinv @ stack.eq_drift
     hot = int((np.abs(y) > SHARE).sum())
     assert hot > 0, np.abs(y).max()
     gov = stack.groups["governor"]

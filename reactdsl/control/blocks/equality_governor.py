@@ -14,6 +14,9 @@ coordinates y = q̈ / a (the scaling of ``capacity.NullSpace``): with A_s = A di
 
     y* = A_s⁺ b₀        (A_s⁺ from the SVD of A_s, singular values above ``RANK_TOL`` s_max)
 
+(A_s⁺ is ``NullSpace.pinv``, from the SVD that gives the null-space projector, renewed with
+it every ``capacity.REFRESH`` steps: it turns as slowly with q as P does.)
+
 |y*_k| is the share of joint k's acceleration bound that cancelling the velocity products
 takes, in this least-squares sense (the damping part of b, small while the rows hold, is
 left out: at rest no motion can be slowed, and the rows would be empty). Where it exceeds ``SHARE``, the rows
@@ -33,7 +36,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..barrier import CAPACITY_RESERVE
-from ..capacity import RANK_TOL
+from ..capacity import NullSpace
 from .governor import GOVERNOR_STEP
 from .hard_rows import HardRows
 from .stack import Rows, Stack
@@ -43,29 +46,25 @@ SHARE = 0.5
 governor rows slow the motion down; the barriers' design fraction β leaves the same."""
 
 
-def least_norm_share(rows: np.ndarray, rhs: np.ndarray, accel: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray]:
-    """(y*, A_s⁺): the least-norm y with A diag(a) y = b, and the pseudo-inverse of
-    A diag(a) (rank by ``RANK_TOL``), both in the scaled coordinates y = q̈ / a."""
-    scaled = rows * accel
-    u, s, vt = np.linalg.svd(scaled, full_matrices=False)
-    keep = s > RANK_TOL * max(float(s.max(initial=0.0)), 1e-300)
-    pinv = (vt[keep].T / s[keep]) @ u[:, keep].T
-    return pinv @ rhs, pinv
-
-
 class EqualityGovernor:
-    def __init__(self, hard: HardRows, accel: np.ndarray, share: float = SHARE):
+    def __init__(self, hard: HardRows, null_space: NullSpace, share: float = SHARE):
         self.hard = hard
-        self.accel = np.maximum(np.asarray(accel, dtype=float), 1e-12)
+        self.null_space = null_space
         self.share = share
+
+    def share_of_box(self, stack: Stack) -> np.ndarray | None:
+        """y* = A_s⁺ b₀ of the step (None: σ has no equality rows)."""
+        pinv = self.null_space.pinv
+        if pinv is None or stack.eq_drift is None or not len(stack.eq_drift):
+            return None
+        return pinv @ stack.eq_drift
 
     def rows(self, stack: Stack) -> Rows | None:
         """The governor rows of the step's equality rows (None: none needed), unclipped."""
-        eq = stack.groups.get("equality")
-        if eq is None or not len(eq.rhs):
+        y = self.share_of_box(stack)
+        if y is None:
             return None
-        y, pinv = least_norm_share(eq.rows, stack.eq_drift, self.accel)
+        eq, pinv = stack.groups["equality"], self.null_space.pinv
         hot = np.flatnonzero(np.abs(y) > self.share)
         if not len(hot):
             return None

@@ -80,7 +80,7 @@ rd_core *rd_core_new(const rd_spec *sp) {
     /* governor rows: the hot inequalities (<= R), then the equality governor's (<= n) */
     c->gov = zalloc((size_t)(R + n) * n, d);
     c->gov_rhs = zalloc(R + n, d);
-    c->eqg_work = zalloc((size_t)R * (n + R + 1), d);
+    c->eqg_work = zalloc((size_t)R * (n + R), d);
     c->eqg_y = zalloc(n, d);
     c->eqg_pinv = zalloc((size_t)n * R, d);
     c->eqg_b = zalloc(R, d);

@@ -46,6 +46,8 @@ static int mode_rows(rd_core *c, int k, const double *q, const double *qd, doubl
 
 /* ---- the null space of the equality rows (capacity.py) -------------------------------- */
 
+static void ns_pinv(rd_core *c, const rd_sigma *m, const double *rows);
+
 /* capacities of K rows (NullSpace.capacity): |rows| a without equality rows; with `act`
    (collision rows), rows rd_select drops whatever their capacity may skip part of the work
    (rd_capacity_lowrank); with `fixed`, 1 where the equalities fix the row (without
@@ -98,6 +100,7 @@ static void ns_update(rd_core *c, int mode, const double *rows) {
     for (int r = 0; r < m->n_eq; ++r)
         memcpy(a + (long)n * r, rows + (long)n * m->eq_rows[r], sizeof(double) * n);
     ns->rank = rd_projector(m->n_eq, n, a, c->accel_ns, c->s.rank_tol, ns->work, ns->P, ns->V);
+    ns_pinv(c, m, rows);
     ns->nullity = -1;
     if (c->s.fast && 2 * (n - ns->rank) < n)
         if (rd_null_basis(n, n - ns->rank, ns->P, ns->N, ns->work) == n - ns->rank)
@@ -219,20 +222,19 @@ static int governor_rows(rd_core *c, int mode, const double *qm, const double *q
 
 /* ---- equality governor rows (blocks/equality_governor.py) -------------------------- */
 
-/* y* = A_s+ b0 and A_s+ (n x me, row k in c->eqg_pinv + me k) of sigma's equality rows in
-   the scaled coordinates y = qdd / a, b0 their velocity products (c->eqg_b): one-sided
-   Jacobi (as rd_projector) on the rows of [A_s | I | b0], so that the rotated rows are
-   s_i v_i' beside R and R b0 (A_s = R' S V');
-   then A_s+ = sum_i v_i R_i / s_i over the s_i above rank_tol s_max. */
-static void least_norm_share(rd_core *c, const rd_sigma *m) {
-    int n = c->s.nq, me = m->n_eq, w = n + me + 1;
+/* A_s+ (n x me, row k at c->eqg_pinv + me k) of sigma's equality rows in the scaled
+   coordinates y = qdd / a (capacity.NullSpace.pinv): one-sided Jacobi (as rd_projector) on
+   the rows of [A_s | I], so that the rotated rows are s_i v_i' beside R (A_s = R' S V');
+   then A_s+ = sum_i v_i R_i / s_i over the s_i above rank_tol s_max. Renewed with the
+   projector (ns_update). */
+static void ns_pinv(rd_core *c, const rd_sigma *m, const double *rows) {
+    int n = c->s.nq, me = m->n_eq, w = n + me;
     double *U = c->eqg_work;
     for (int i = 0; i < me; ++i) {
         double *ui = U + (long)w * i;
-        const double *ri = c->rows + (long)n * m->eq_rows[i];
+        const double *ri = rows + (long)n * m->eq_rows[i];
         for (int j = 0; j < n; ++j) ui[j] = ri[j] * c->accel_ns[j];
         for (int j = 0; j < me; ++j) ui[n + j] = i == j ? 1.0 : 0.0;
-        ui[n + me] = c->eqg_b[i];
     }
     for (int sweep = 0; sweep < 60; ++sweep) {
         int rotated = 0;
@@ -267,8 +269,7 @@ static void least_norm_share(rd_core *c, const rd_sigma *m) {
         smax = rd_mx(smax, sqrt(s));
     }
     double floor = c->s.rank_tol * rd_mx(smax, 1e-300);
-    double *y = c->eqg_y, *pinv = c->eqg_pinv;
-    for (int k = 0; k < n; ++k) y[k] = 0.0;
+    double *pinv = c->eqg_pinv;
     for (int k = 0; k < n * me; ++k) pinv[k] = 0.0;
     for (int i = 0; i < me; ++i) {
         const double *ui = U + (long)w * i;
@@ -278,7 +279,6 @@ static void least_norm_share(rd_core *c, const rd_sigma *m) {
         /* s_i v_i = ui[0..n), so v_i / s_i = ui / s_i^2 */
         for (int k = 0; k < n; ++k) {
             double vk = ui[k] / s2;
-            y[k] += vk * ui[n + me];
             for (int r = 0; r < me; ++r) pinv[(long)me * k + r] += vk * ui[n + r];
         }
     }
@@ -293,7 +293,13 @@ static int equality_governor(rd_core *c, int mode, const double *qm, const doubl
     const rd_sigma *m = c->modes + mode;
     int n = c->s.nq, me = m->n_eq;
     if (!me) return 0;
-    least_norm_share(c, m);
+    /* y* = A_s+ b0 with the A_s+ of the last projector update */
+    for (int k = 0; k < n; ++k) {
+        const double *pk = c->eqg_pinv + (long)me * k;
+        double s = 0.0;
+        for (int r = 0; r < me; ++r) s += pk[r] * c->eqg_b[r];
+        c->eqg_y[k] = s;
+    }
     double share = c->s.eq_share;
     int hot = 0;
     for (int k = 0; k < n; ++k) hot += fabs(c->eqg_y[k]) > share;
