@@ -101,10 +101,6 @@ RolloutActionsOpt = Annotated[int | None, typer.Option(
 RolloutStepsOpt = Annotated[int | None, typer.Option(
     "--rollout-steps", min=1, help="Roll each out for this many decisions (n) instead of the "
     "task's learning.rollout.steps.")]
-SkipIdleOpt = Annotated[bool | None, typer.Option(
-    "--skip-idle/--no-skip-idle", show_default=False, help="Do not choose the last "
-    "decision's action again when the state is at rest in the same mode (its controller "
-    "cannot change it) [default: the task's learning.rollout.skip_idle, off].")]
 
 
 @app.command()
@@ -183,7 +179,6 @@ def run(
     rollout: RolloutOpt = True,
     rollout_actions: RolloutActionsOpt = None,
     rollout_steps: RolloutStepsOpt = None,
-    skip_idle: SkipIdleOpt = None,
     trajectory: Annotated[Path | None, typer.Option(
         "--trajectory", "-t", help="Write the trajectory (t, q, qd, mode per control step) "
         "as .npz [default: <policy folder>/run-seed<N>.npz].")] = None,
@@ -222,7 +217,7 @@ def run(
             env.sampler.sample(np.random.default_rng([seed, 0]))
         decider = Decider(pol, env, RolloutConfig.from_spec(
             compiled.task.learning, enabled=rollout, actions=rollout_actions,
-            steps=rollout_steps, skip_idle=skip_idle))
+            steps=rollout_steps))
         with err.status("running the episode", spinner="dots"):
             res = run_episode(env, decider, start=state, record=True,
                               probes=[Measure(series=True)])
@@ -304,7 +299,6 @@ def evaluate(
     rollout: RolloutOpt = True,
     rollout_actions: RolloutActionsOpt = None,
     rollout_steps: RolloutStepsOpt = None,
-    skip_idle: SkipIdleOpt = None,
     workers: Annotated[int | None, typer.Option(help="Worker processes [default: all "
                                                 "cores].")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="JSON report "
@@ -347,8 +341,7 @@ def evaluate(
         Policy.load(policy)  # a bad policy file fails before the compile and the workers
         compiled = compile_task(file)
         cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout,
-                                      actions=rollout_actions, steps=rollout_steps,
-                                      skip_idle=skip_idle)
+                                      actions=rollout_actions, steps=rollout_steps)
     if disturb:
         _evaluate_disturbed(file, compiled, policy, trials, seed, rollout, cfg, workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,

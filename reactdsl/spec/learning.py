@@ -15,10 +15,6 @@ class Rollout(Strict):
     enabled: bool = True
     actions: int = Field(default=4, ge=1)
     steps: int = Field(default=4, ge=1)
-    skip_idle: bool = Field(
-        default=False, description="Do not choose again the action of the last decision "
-        "when the state is at rest in the same mode (its controller can no longer change "
-        "it): the cycle of length one.")
 
 
 class Network(Strict):

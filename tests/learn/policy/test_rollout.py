@@ -96,30 +96,3 @@ def test_a_masked_policy_never_picks_or_rolls_out_a_forbidden_action(held_env) -
     unmasked = ActionSet(masked.modes, masked.configs)
     assert Decider(FixedQ(q, unmasked), start_env,
                    RolloutConfig(enabled=False)).decide(obs).action == goal
-
-
-def test_skip_idle_leaves_out_the_action_that_cannot_change_a_resting_state(held_env) -> None:
-    """At rest in the grasped mode after holding it: 'hold' is left out with skip_idle (the
-    next best is taken), kept without it, and forgotten at a new episode or a moving state."""
-    env, held, goal = held_env
-    c = env.compiled
-    q = np.full(len(env.actions), -8.0)
-    q[held], q[goal] = -5.0, -6.0
-    policy = FixedQ(q, env.actions)
-    rest = env.clone_state()
-    rest = State(rest.q, np.zeros_like(rest.qd), rest.t, rest.mode)
-    env.reset(options={"state": rest})
-    plain = Decider(policy, env, RolloutConfig(enabled=False))
-    skip = Decider(policy, env, RolloutConfig(enabled=False, skip_idle=True))
-    assert skip.decide(env.observe()).action == held       # no last decision yet
-    assert plain.decide(env.observe()).action == held
-    d = skip.decide(env.observe())                         # the same state, still at rest
-    assert d.action == goal and d.q_values[held] == -np.inf
-    assert plain.decide(env.observe()).action == held
-    skip.reset()
-    assert skip.decide(env.observe()).action == held
-    moving = State(rest.q, np.full_like(rest.qd, 0.01), rest.t, rest.mode)
-    env.reset(options={"state": moving})
-    assert skip.decide(env.observe()).action == held       # moving: its controller works
-    assert RolloutConfig.from_spec(c.task.learning, skip_idle=True).describe().endswith(
-        ", idle actions skipped")
