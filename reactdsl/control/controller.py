@@ -152,8 +152,8 @@ class Controller:
                                        np.array([c.wraps for c in compiled.world.coordinates]))
         self.blocks: tuple[Block, ...] = (
             self.hard, JointBox(self.bounds, self.tau, self.null_space), Governor(self.hard),
-            EqualityGovernor(self.hard, self.null_space), self.collision_block, Regularisation(self.w_acc, self.w_zero, self.tau),
-            self.target_block)
+            EqualityGovernor(self.hard, self.null_space), self.collision_block,
+            Regularisation(self.w_acc, self.w_zero, self.tau), self.target_block)
         """In the order they run: each may read what the earlier ones added."""
         self._native: NativeCore | None | bool = None   # False: unavailable here
         self.native_unavailable = ""

@@ -35,5 +35,5 @@ from .regularisation import Regularisation
 from .stack import Block, Rows, Stack
 from .target import SoftTarget
 
-__all__ = ["Block", "CollisionBarrier", "EqualityGovernor", "Governor", "HardRows", "JointBox", "Regularisation",
-           "Rows", "SoftTarget", "Stack"]
+__all__ = ["Block", "CollisionBarrier", "EqualityGovernor", "Governor", "HardRows", "JointBox",
+           "Regularisation", "Rows", "SoftTarget", "Stack"]

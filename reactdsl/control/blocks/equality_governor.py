@@ -2,12 +2,12 @@
 
 σ's equality rows ask ``A q̈ = b`` (a grasp, a closed chain, a resting object), and b holds
 their velocity-product terms b₀ = −f̈₀ = −q̇ᵀMq̇ (−ġ₀ for velocity-level rows), which grow
-with the speed squared. When the
-box ``|q̈| ≤ a`` holds no q̈ with ``A q̈ = b`` any more, no QP tier can keep the equalities:
+with the speed squared. When the box ``|q̈| ≤ a`` holds no q̈ with ``A q̈ = b`` any more, no
+QP tier can keep the equalities:
 the relaxed tier lets the grasp give way (measured on the pr2 safety protocol, episode 45: a
 random target swung the held door at 0.84 rad/s with seven arm joints near 1.4 rad/s; the
-main and braked QPs failed for 57 steps and the grasp was off by 1.0e-2, and only a box
-twice as wide made them feasible again).
+main and braked QPs failed for 57 steps and the grasp was off by 1.0e-2; only a box twice as
+wide made them feasible again).
 
 The share of the box the equalities need is read off the least-norm solution in scaled
 coordinates y = q̈ / a (the scaling of ``capacity.NullSpace``): with A_s = A diag(a),
@@ -19,7 +19,8 @@ it every ``capacity.REFRESH`` steps: it turns as slowly with q as P does.)
 
 |y*_k| is the share of joint k's acceleration bound that cancelling the velocity products
 takes, in this least-squares sense (the damping part of b, small while the rows hold, is
-left out: at rest no motion can be slowed, and the rows would be empty). Where it exceeds ``SHARE``, the rows
+left out: at rest no motion can be slowed, and the rows would be empty). Where it exceeds
+``SHARE``, the rows
 
     sign(y*_k) (A_s⁺)_k D q̈ ≤ −(|y*_k| − SHARE)/τ,    D = −2 J̇ (position rows), 0 (velocity)
 
