@@ -10,19 +10,16 @@
 
 #define SWEEPS 60
 
-/* A: m x n row-major; work: m x n; V (NULL or m x n): the kept right singular vectors,
-   one per row. Returns the rank kept. */
-int rd_projector(int m, int n, const double *A, const double *accel, double rank_tol,
-                 double *work, double *P, double *V) {
-    double *U = work;
-    for (int i = 0; i < m; ++i)
-        for (int j = 0; j < n; ++j) U[(long)n * i + j] = A[(long)n * i + j] * accel[j];
+/* The sweeps: plane rotations of the m rows of U (row stride w) until their first n
+   columns are mutually orthogonal; columns n..w-1 are rotated along (ns_pinv in step.c keeps
+   the rotation there). */
+void rd_jacobi_rows(int m, int n, int w, double *U) {
     for (int sweep = 0; sweep < SWEEPS; ++sweep) {
         int rotated = 0;
         for (int i = 0; i < m - 1; ++i) {
-            double *ri = U + (long)n * i;
+            double *ri = U + (long)w * i;
             for (int k = i + 1; k < m; ++k) {
-                double *rk = U + (long)n * k;
+                double *rk = U + (long)w * k;
                 double alpha = 0.0, beta = 0.0, gamma = 0.0;
                 for (int j = 0; j < n; ++j) {
                     alpha += ri[j] * ri[j];
@@ -33,7 +30,7 @@ int rd_projector(int m, int n, const double *A, const double *accel, double rank
                 double zeta = (beta - alpha) / (2.0 * gamma);
                 double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
                 double c = 1.0 / sqrt(1.0 + t * t), s = c * t;
-                for (int j = 0; j < n; ++j) {
+                for (int j = 0; j < w; ++j) {
                     double x = ri[j], y = rk[j];
                     ri[j] = c * x - s * y;
                     rk[j] = s * x + c * y;
@@ -43,6 +40,16 @@ int rd_projector(int m, int n, const double *A, const double *accel, double rank
         }
         if (!rotated) break;
     }
+}
+
+/* A: m x n row-major; work: m x n; V (NULL or m x n): the kept right singular vectors,
+   one per row. Returns the rank kept. */
+int rd_projector(int m, int n, const double *A, const double *accel, double rank_tol,
+                 double *work, double *P, double *V) {
+    double *U = work;
+    for (int i = 0; i < m; ++i)
+        for (int j = 0; j < n; ++j) U[(long)n * i + j] = A[(long)n * i + j] * accel[j];
+    rd_jacobi_rows(m, n, n, U);
     double smax = 0.0;
     for (int i = 0; i < m; ++i) {
         double s = 0.0;

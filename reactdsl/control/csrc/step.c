@@ -236,32 +236,7 @@ static void ns_pinv(rd_core *c, const rd_sigma *m, const double *rows) {
         for (int j = 0; j < n; ++j) ui[j] = ri[j] * c->accel_ns[j];
         for (int j = 0; j < me; ++j) ui[n + j] = i == j ? 1.0 : 0.0;
     }
-    for (int sweep = 0; sweep < 60; ++sweep) {
-        int rotated = 0;
-        for (int i = 0; i < me - 1; ++i) {
-            double *ri = U + (long)w * i;
-            for (int k = i + 1; k < me; ++k) {
-                double *rk = U + (long)w * k;
-                double alpha = 0.0, beta = 0.0, gamma = 0.0;
-                for (int j = 0; j < n; ++j) {
-                    alpha += ri[j] * ri[j];
-                    beta += rk[j] * rk[j];
-                    gamma += ri[j] * rk[j];
-                }
-                if (gamma == 0.0 || fabs(gamma) <= 1e-15 * sqrt(alpha * beta)) continue;
-                double zeta = (beta - alpha) / (2.0 * gamma);
-                double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
-                double cs = 1.0 / sqrt(1.0 + t * t), sn = cs * t;
-                for (int j = 0; j < w; ++j) {
-                    double x = ri[j], y = rk[j];
-                    ri[j] = cs * x - sn * y;
-                    rk[j] = sn * x + cs * y;
-                }
-                rotated = 1;
-            }
-        }
-        if (!rotated) break;
-    }
+    rd_jacobi_rows(me, n, w, U);
     double smax = 0.0;
     for (int i = 0; i < me; ++i) {
         double s = 0.0;
