@@ -156,7 +156,10 @@ def test_killed_run_resumes_to_the_same_bytes(reference, tiny, lever, digests, t
     assert counts(out) == counts(reference)
 
 
-def test_killed_worker_is_a_clear_error(reference, tiny, lever, digests, tmp_path):
+def test_killed_worker_is_a_clear_error(tiny, lever, digests, tmp_path):
+    # 40 one-episode shards: a worker cannot write them all before the killer, polling
+    # every 10 ms, sees the first (with TINY's 4 it sometimes did, and nothing was killed)
+    big = replace(tiny, episodes=40)
     out = tmp_path / "data"
     stop = threading.Event()
 
@@ -172,14 +175,16 @@ def test_killed_worker_is_a_clear_error(reference, tiny, lever, digests, tmp_pat
     killer.start()
     try:
         with pytest.raises(RuntimeError, match="run again to resume"):
-            run(lever, out, tiny, workers=1)
+            run(lever, out, big, workers=1)
     finally:
         stop.set()
         killer.join()
     assert not read_metadata(out)["complete"]
-    info = run(lever, out, tiny, workers=1)
+    info = run(lever, out, big, workers=1)
     assert info.skipped_shards >= 1
-    assert digests(out) == digests(reference)
+    whole = tmp_path / "whole"
+    run(lever, whole, big, workers=1)
+    assert digests(out) == digests(whole)
 
 
 def test_mismatch_is_refused(reference, tiny, lever, tmp_path):
