@@ -76,17 +76,23 @@ goal: {{mode: {{cube: top}}}}
                                    atol=1e-12)
 
 
-def test_planar_base_and_continuous_joints() -> None:
-    task = _task(f"""
+def _mobile_pr2(base: str, active: str):
+    """A PR2 on a planar base (``base``: the flow mapping of ``base``) with ``active`` joints."""
+    return _task(f"""
 name: mobile
 robots:
   - name: pr2
     urdf: {PR2}
-    base: {{joint: planar, xyz: [1, 2, 0], limits: {{x: [-3, 3]}}}}
-    joints: {{active: [torso_lift_joint, r_forearm_roll_joint, r_wrist_roll_joint]}}
+    base: {base}
+    joints: {{active: [{active}]}}
 start: {{mode: {{}}}}
 goal: {{mode: {{}}, region: [{{position: {{frame: pr2/base_link, lower: [0, null, null]}}}}]}}
 """)
+
+
+def test_planar_base_and_continuous_joints() -> None:
+    task = _mobile_pr2("{joint: planar, xyz: [1, 2, 0], limits: {x: [-3, 3]}}",
+                       "torso_lift_joint, r_forearm_roll_joint, r_wrist_roll_joint")
     w = assemble(task, TASKS)
     assert [c.name for c in w.coordinates[:3]] == ["pr2/base_x", "pr2/base_y", "pr2/base_yaw"]
     assert w.nq == w.model.nq == 6
@@ -106,16 +112,7 @@ goal: {{mode: {{}}, region: [{{position: {{frame: pr2/base_link, lower: [0, null
 
 
 def test_planar_base_with_a_yaw_range_is_bounded() -> None:
-    task = _task(f"""
-name: mobile
-robots:
-  - name: pr2
-    urdf: {PR2}
-    base: {{joint: planar, limits: {{yaw: [-1.0, 2.0]}}}}
-    joints: {{active: [torso_lift_joint]}}
-start: {{mode: {{}}}}
-goal: {{mode: {{}}, region: [{{position: {{frame: pr2/base_link, lower: [0, null, null]}}}}]}}
-""")
+    task = _mobile_pr2("{joint: planar, limits: {yaw: [-1.0, 2.0]}}", "torso_lift_joint")
     yaw = assemble(task, TASKS).coordinates[2]
     assert (yaw.kind, yaw.lower, yaw.upper, yaw.wraps) == ("revolute", -1.0, 2.0, False)
 

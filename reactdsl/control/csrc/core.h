@@ -218,6 +218,7 @@ void rd_observer_correction(rd_observer *o, int K, const int *pairs, const doubl
                             double t, const rd_settings *s, double *out);
 void rd_observer_predicted(rd_observer *o, int K, const int *pairs, const double *ddd);
 void rd_jacobi_rows(int m, int n, int w, double *U);
+int rd_projector_rows(int m, int n, int w, double *U, double rank_tol, double *P, double *V);
 int rd_projector(int m, int n, const double *A, const double *accel, double rank_tol,
                  double *work, double *P, double *V);
 int rd_null_basis(int n, int k, const double *P, double *N, double *work);

@@ -11,8 +11,8 @@
 #define SWEEPS 60
 
 /* The sweeps: plane rotations of the m rows of U (row stride w) until their first n
-   columns are mutually orthogonal; columns n..w-1 are rotated along (ns_pinv in step.c keeps
-   the rotation there). */
+   columns are mutually orthogonal; columns n..w-1 are rotated along (ns_update in step.c keeps
+   the rotation there, for the pseudo-inverse). */
 void rd_jacobi_rows(int m, int n, int w, double *U) {
     for (int sweep = 0; sweep < SWEEPS; ++sweep) {
         int rotated = 0;
@@ -42,18 +42,13 @@ void rd_jacobi_rows(int m, int n, int w, double *U) {
     }
 }
 
-/* A: m x n row-major; work: m x n; V (NULL or m x n): the kept right singular vectors,
-   one per row. Returns the rank kept. */
-int rd_projector(int m, int n, const double *A, const double *accel, double rank_tol,
-                 double *work, double *P, double *V) {
-    double *U = work;
-    for (int i = 0; i < m; ++i)
-        for (int j = 0; j < n; ++j) U[(long)n * i + j] = A[(long)n * i + j] * accel[j];
-    rd_jacobi_rows(m, n, n, U);
+/* P and V from the m rows of U (row stride w) after rd_jacobi_rows: their first n columns
+   are s_i v_i'. Normalises those rows in place. Returns the rank kept. */
+int rd_projector_rows(int m, int n, int w, double *U, double rank_tol, double *P, double *V) {
     double smax = 0.0;
     for (int i = 0; i < m; ++i) {
         double s = 0.0;
-        const double *ri = U + (long)n * i;
+        const double *ri = U + (long)w * i;
         for (int j = 0; j < n; ++j) s += ri[j] * ri[j];
         s = sqrt(s);
         smax = rd_mx(smax, s);
@@ -63,7 +58,7 @@ int rd_projector(int m, int n, const double *A, const double *accel, double rank
     double floor = rank_tol * rd_mx(smax, 1e-300);
     int rank = 0;
     for (int i = 0; i < m; ++i) {
-        double *ri = U + (long)n * i;
+        double *ri = U + (long)w * i;
         double s = 0.0;
         for (int j = 0; j < n; ++j) s += ri[j] * ri[j];
         s = sqrt(s);
@@ -75,6 +70,17 @@ int rd_projector(int m, int n, const double *A, const double *accel, double rank
             for (int b = 0; b < n; ++b) P[(long)n * a + b] -= ri[a] * ri[b];
     }
     return rank;
+}
+
+/* A: m x n row-major; work: m x n; V (NULL or m x n): the kept right singular vectors,
+   one per row. Returns the rank kept. */
+int rd_projector(int m, int n, const double *A, const double *accel, double rank_tol,
+                 double *work, double *P, double *V) {
+    double *U = work;
+    for (int i = 0; i < m; ++i)
+        for (int j = 0; j < n; ++j) U[(long)n * i + j] = A[(long)n * i + j] * accel[j];
+    rd_jacobi_rows(m, n, n, U);
+    return rd_projector_rows(m, n, n, U, rank_tol, P, V);
 }
 
 /* An orthonormal basis N (k x n rows, k = n - rank) of the range of the projector P (n x n,

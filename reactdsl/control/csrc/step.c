@@ -46,7 +46,7 @@ static int mode_rows(rd_core *c, int k, const double *q, const double *qd, doubl
 
 /* ---- the null space of the equality rows (capacity.py) -------------------------------- */
 
-static void ns_pinv(rd_core *c, const rd_sigma *m, const double *rows);
+static void ns_pinv(rd_core *c, int me, int w, const double *U);
 
 /* capacities of K rows (NullSpace.capacity): |rows| a without equality rows; with `act`
    (collision rows), rows rd_select drops whatever their capacity may skip part of the work
@@ -96,11 +96,19 @@ static void ns_update(rd_core *c, int mode, const double *rows) {
         for (int i = 0; i < n; ++i) ns->coords[i] = c->accel_ns[i];
         return;
     }
-    double *a = c->tmp;                  /* the equality rows, gathered */
-    for (int r = 0; r < m->n_eq; ++r)
-        memcpy(a + (long)n * r, rows + (long)n * m->eq_rows[r], sizeof(double) * n);
-    ns->rank = rd_projector(m->n_eq, n, a, c->accel_ns, c->s.rank_tol, ns->work, ns->P, ns->V);
-    ns_pinv(c, m, rows);
+    /* one Jacobi sweep on [A_s | I] (A_s: the equality rows scaled by accel_ns) gives both
+       the projector (rd_projector's numbers) and A_s+ (the rotation in the I columns) */
+    int me = m->n_eq, w = n + me;
+    double *U = c->eqg_work;
+    for (int i = 0; i < me; ++i) {
+        double *ui = U + (long)w * i;
+        const double *ri = rows + (long)n * m->eq_rows[i];
+        for (int j = 0; j < n; ++j) ui[j] = ri[j] * c->accel_ns[j];
+        for (int j = 0; j < me; ++j) ui[n + j] = i == j ? 1.0 : 0.0;
+    }
+    rd_jacobi_rows(me, n, w, U);
+    ns_pinv(c, me, w, U);
+    ns->rank = rd_projector_rows(me, n, w, U, c->s.rank_tol, ns->P, ns->V);
     ns->nullity = -1;
     if (c->s.fast && 2 * (n - ns->rank) < n)
         if (rd_null_basis(n, n - ns->rank, ns->P, ns->N, ns->work) == n - ns->rank)
@@ -223,20 +231,12 @@ static int governor_rows(rd_core *c, int mode, const double *qm, const double *q
 /* ---- equality governor rows (blocks/equality_governor.py) -------------------------- */
 
 /* A_s+ (n x me, row k at c->eqg_pinv + me k) of sigma's equality rows in the scaled
-   coordinates y = qdd / a (capacity.NullSpace.pinv): one-sided Jacobi (as rd_projector) on
-   the rows of [A_s | I], so that the rotated rows are s_i v_i' beside R (A_s = R' S V');
-   then A_s+ = sum_i v_i R_i / s_i over the s_i above rank_tol s_max. Renewed with the
-   projector (ns_update). */
-static void ns_pinv(rd_core *c, const rd_sigma *m, const double *rows) {
-    int n = c->s.nq, me = m->n_eq, w = n + me;
-    double *U = c->eqg_work;
-    for (int i = 0; i < me; ++i) {
-        double *ui = U + (long)w * i;
-        const double *ri = rows + (long)n * m->eq_rows[i];
-        for (int j = 0; j < n; ++j) ui[j] = ri[j] * c->accel_ns[j];
-        for (int j = 0; j < me; ++j) ui[n + j] = i == j ? 1.0 : 0.0;
-    }
-    rd_jacobi_rows(me, n, w, U);
+   coordinates y = qdd / a (capacity.NullSpace.pinv), from the rows of U = [A_s | I] after
+   rd_jacobi_rows (ns_update): the rotated rows are s_i v_i' beside R (A_s = R' S V'), so
+   A_s+ = sum_i v_i R_i / s_i over the s_i above rank_tol s_max. Renewed with the
+   projector. */
+static void ns_pinv(rd_core *c, int me, int w, const double *U) {
+    int n = c->s.nq;
     double smax = 0.0;
     for (int i = 0; i < me; ++i) {
         double s = 0.0;
