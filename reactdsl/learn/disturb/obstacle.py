@@ -31,7 +31,11 @@ kept so both figures can be reported. Why this rule and not "only while nothing 
 as cheap (a few hundred distance queries per candidate), it still places spheres while an
 object is held whenever they leave its path open (ahead of a gripper carrying a free object, or
 far enough along the tangent of an arc), and it also rejects a sphere that a free gripper would
-leave on a 1-DOF object's future path.
+leave on a 1-DOF object's future path. The rule also refuses a sphere on a carried path
+(``carried_path``): where a moving frame (a conveyor, a turntable) takes an object resting on
+it, or an obstacle fixed to it, before the episode's horizon; no controller moves the belt,
+and on ``tasks/delta.yaml`` boxes on the belt were carried through such spheres (3 of 40
+episodes, 1.9–30.6 mm deep, session 8).
 """
 
 from __future__ import annotations
@@ -44,6 +48,7 @@ import pinocchio as pin
 
 from ...control.barrier import SPEED_HORIZON
 from ...viz.replay_scene import Poser, collision_bodies
+from .carried_path import CarriedPaths
 from .forced_path import controller_bodies, path_blocked
 
 if TYPE_CHECKING:
@@ -83,6 +88,8 @@ class AppearingObstacle:
         self._data = w.model.createData()
         self._bodies = collision_bodies(w)
         self._poser = Poser(w)
+        self._carried = CarriedPaths(env, controller_bodies(env)) \
+            if self.placement == "clear_path" else None
 
     def _gripper(self, env: TaskEnv) -> tuple[np.ndarray, np.ndarray] | None:
         model, data, s = env.compiled.world.model, self._data, env.state
@@ -139,11 +146,15 @@ class AppearingObstacle:
             if not self._clear(env, c, margin + 0.01):
                 continue
             if self.placement == "clear_path":
-                obj = path_blocked(env, controller_bodies(env), coal.Sphere(self.radius), c,
-                                   margin)
+                sphere = coal.Sphere(self.radius)
+                obj = path_blocked(env, controller_bodies(env), sphere, c, margin)
+                why = "forced path"
+                if obj is None:
+                    obj = self._carried.blocked(env, sphere, c, margin, env.horizon)
+                    why = "carried path"
                 if obj is not None:
                     self.rejected.append({"t": env.state.t, "xyz": [float(x) for x in c],
-                                          "object": obj})
+                                          "object": obj, "path": why})
                     continue
             desc = {"name": NAME, "xyz": [float(x) for x in c],
                     "geometry": [{"sphere": self.radius}]}
