@@ -95,6 +95,10 @@ PolicyOpt = Annotated[Path, typer.Option("--policy", "-p", help="Policy file wri
 RolloutOpt = Annotated[bool, typer.Option(
     "--rollout/--no-rollout", help="Roll out the top actions before deciding (the task's "
     "learning.rollout: top 4 actions x 4 decisions by default).")]
+RepeatsOpt = Annotated[bool | None, typer.Option(
+    "--avoid-repeats/--allow-repeats", help="Leave out the actions already taken from a "
+    "matching earlier state of the episode (breaks cycles of controllers taking turns) "
+    "[default: the task's learning.rollout.avoid_repeats].", show_default=False)]
 RolloutActionsOpt = Annotated[int | None, typer.Option(
     "--rollout-actions", min=1, help="Roll out this many top actions (k) instead of the "
     "task's learning.rollout.actions.")]
@@ -179,6 +183,7 @@ def run(
     rollout: RolloutOpt = True,
     rollout_actions: RolloutActionsOpt = None,
     rollout_steps: RolloutStepsOpt = None,
+    avoid_repeats: RepeatsOpt = None,
     trajectory: Annotated[Path | None, typer.Option(
         "--trajectory", "-t", help="Write the trajectory (t, q, qd, mode per control step) "
         "as .npz [default: <policy folder>/run-seed<N>.npz].")] = None,
@@ -217,7 +222,7 @@ def run(
             env.sampler.sample(np.random.default_rng([seed, 0]))
         decider = Decider(pol, env, RolloutConfig.from_spec(
             compiled.task.learning, enabled=rollout, actions=rollout_actions,
-            steps=rollout_steps))
+            steps=rollout_steps, avoid_repeats=avoid_repeats))
         with err.status("running the episode", spinner="dots"):
             res = run_episode(env, decider, start=state, record=True,
                               probes=[Measure(series=True)])
@@ -299,6 +304,7 @@ def evaluate(
     rollout: RolloutOpt = True,
     rollout_actions: RolloutActionsOpt = None,
     rollout_steps: RolloutStepsOpt = None,
+    avoid_repeats: RepeatsOpt = None,
     workers: Annotated[int | None, typer.Option(help="Worker processes [default: all "
                                                 "cores].")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="JSON report "
@@ -341,7 +347,8 @@ def evaluate(
         Policy.load(policy)  # a bad policy file fails before the compile and the workers
         compiled = compile_task(file)
         cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout,
-                                      actions=rollout_actions, steps=rollout_steps)
+                                      actions=rollout_actions, steps=rollout_steps,
+                                      avoid_repeats=avoid_repeats)
     if disturb:
         _evaluate_disturbed(file, compiled, policy, trials, seed, rollout, cfg, workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,

@@ -79,6 +79,7 @@ def run_episode(env: TaskEnv, decider: Decider, *, start: State | None = None,
     ``probes`` run after every control step (disturbances, measurements)."""
     options = {"state": start} if start is not None else None
     obs, info = env.reset(seed=seed, options=options)
+    decider.reset()
     env.recorder = StepTap(env, probes, record) if probes or record else None
     if record:
         s0 = env.state

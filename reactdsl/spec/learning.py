@@ -15,6 +15,9 @@ class Rollout(Strict):
     enabled: bool = True
     actions: int = Field(default=4, ge=1)
     steps: int = Field(default=4, ge=1)
+    avoid_repeats: bool = Field(
+        default=False, description="Leave out the actions already taken in the episode from "
+        "a matching earlier state (breaks cycles of controllers taking turns).")
 
 
 class Network(Strict):

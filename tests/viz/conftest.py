@@ -24,6 +24,10 @@ class Scripted:
     def __init__(self, n_actions: int, seq: list[int]):
         self.n, self.seq, self.i = n_actions, seq, 0
 
+    def reset(self) -> None:
+        """A new episode: the sequence starts again."""
+        self.i = 0
+
     def decide(self, obs) -> Decision:
         a = self.seq[min(self.i, len(self.seq) - 1)]
         self.i += 1

@@ -15,6 +15,10 @@ than followed by the greedy policy: a controller usually needs more than one dec
 its target (grasping the lever takes ~2 s), and the greedy continuation is exactly what cycles
 in the paper's failure mode (two controllers whose Q-values are both over-estimated, taking
 turns). The simulation is the same deterministic controller and integrator the real step uses.
+
+Repeats (``learning.rollout.avoid_repeats``, off by default; greedy decisions too): the
+actions already taken in this episode from a matching earlier state (``revisits``) are left
+out of the candidates, unless that leaves none.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import numpy as np
 from ...env.task_env import TaskEnv
 from ...sim.state import State
 from .bundle import Policy
+from .revisits import Revisits
 
 if TYPE_CHECKING:
     from ...spec.learning import LearningSpec
@@ -38,22 +43,27 @@ class RolloutConfig:
     actions: int = 4
     steps: int = 4
     gamma: float = 0.95
+    avoid_repeats: bool = False
 
     @classmethod
     def from_spec(cls, learning: LearningSpec, *, enabled: bool = True,
-                  actions: int | None = None, steps: int | None = None) -> RolloutConfig:
+                  actions: int | None = None, steps: int | None = None,
+                  avoid_repeats: bool | None = None) -> RolloutConfig:
         """The task's ``learning.rollout`` and γ; ``enabled=False`` turns it off; ``actions``,
-        ``steps``: override the task's k and n (None: the task's)."""
+        ``steps``, ``avoid_repeats``: override the task's (None: the task's)."""
         r = learning.rollout
         return cls(enabled and r.enabled, r.actions if actions is None else actions,
-                   r.steps if steps is None else steps, learning.gamma)
+                   r.steps if steps is None else steps, learning.gamma,
+                   r.avoid_repeats if avoid_repeats is None else avoid_repeats)
 
     def describe(self) -> str:
-        """'on (top 4 x 4 decisions)' or 'off'."""
-        return f"on (top {self.actions} x {self.steps} decisions)" if self.enabled else "off"
+        """'on (top 4 x 4 decisions)' or 'off', and ', avoiding repeats'."""
+        out = f"on (top {self.actions} x {self.steps} decisions)" if self.enabled else "off"
+        return out + (", avoiding repeats" if self.avoid_repeats else "")
 
     def to_json(self) -> dict:
-        return {"enabled": self.enabled, "actions": self.actions, "steps": self.steps}
+        return {"enabled": self.enabled, "actions": self.actions, "steps": self.steps,
+                "avoid_repeats": self.avoid_repeats}
 
 
 @dataclass
@@ -73,6 +83,12 @@ class Decider:
         self.env = env
         self.config = config
         self._sim_env: TaskEnv | None = None
+        self.revisits = Revisits(env.compiled) if config.avoid_repeats else None
+
+    def reset(self) -> None:
+        """A new episode begins (forgets the states of the last one)."""
+        if self.revisits is not None:
+            self.revisits.clear()
 
     def _shadow(self) -> TaskEnv:
         if self._sim_env is None:
@@ -81,12 +97,24 @@ class Decider:
         return self._sim_env
 
     def decide(self, obs: np.ndarray) -> Decision:
+        d = self._decide(obs)
+        if self.revisits is not None:
+            self.revisits.record(self.env.state, d.action)
+        return d
+
+    def _decide(self, obs: np.ndarray) -> Decision:
         q = self.policy.masked_q(obs)
         order = np.argsort(-q, kind="stable")
+        order = order[: int(np.isfinite(q).sum()) or len(order)]
+        if self.revisits is not None:
+            taken = self.revisits.taken(self.env.state)
+            fresh = np.array([a for a in order if int(a) not in taken], dtype=order.dtype)
+            if fresh.size:
+                order = fresh
         if not self.config.enabled or self.config.actions <= 1:
             return Decision(int(order[0]), q, {})
         start = self.env.clone_state()
-        top = order[: min(self.config.actions, int(np.isfinite(q).sum()))]
+        top = order[: self.config.actions]
         scores = {int(a): self.score(start, int(a)) for a in top}
         # max keeps the first of equal scores, and the dict is in Q order
         return Decision(max(scores, key=scores.__getitem__), q, scores)
