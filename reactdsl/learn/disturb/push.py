@@ -7,6 +7,16 @@ u ~ U(0.5, 1). The impulse is projected onto the motions the tracked mode allows
 so a held part moves with the gripper (a push that tears the grasp open would be a drop, which
 has its own protocol), then scaled down until every |q̇_i| ≤ v_max,i: within the velocity
 limits.
+
+A push must also leave the controllers able to stop before a collision (``recoverable``),
+as an appearing obstacle must (``obstacle``): with q̇ = q̇₀ + s Δ, every pair of the
+controllers' shapes that approaches (ḋ_k < 0 on the capsules, which contain the true shapes)
+needs d_k ≥ v_k²/(2 a_k) + v_k Δt, v_k = −ḋ_k, a_k the barrier's design deceleration of the
+pair and Δt = ``barrier.SPEED_HORIZON``. Closer than that no controller stops in time: on
+``tasks/delta.yaml`` impulses of up to 2.6 rad/s drove the tool into a carrier disc from a
+few cm (session 8). The largest such s (bisection, 12 halvings) is applied; a pair that
+already fails the test before the push is left out of it (the push does not make it so).
+The report gives the scale each push kept (``recoverable_scale``, 1 = untouched).
 """
 
 from __future__ import annotations
@@ -14,6 +24,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from ...control.barrier import SPEED_HORIZON
+from ...control.collision import CollisionRows
 
 if TYPE_CHECKING:
     from ...env.task_env import TaskEnv
@@ -33,6 +46,38 @@ class Push:
         self.robot = np.flatnonzero([c.owner != "object" for c in coords])
         self.vmax = np.array([c.velocity for c in coords], dtype=float)
         self.names = [c.name for c in coords]
+        c, spec = env.compiled, env.compiled.task.collision
+        # a private copy: the queries here must not move the controllers' GJK warm starts
+        self._rows = CollisionRows(c.world, c.collisions, c.graph, spec.margin,
+                                   spec.activation_distance) \
+            if env.controller.collisions is not None else None
+
+    def _short(self, env: TaskEnv, qd: np.ndarray) -> dict[tuple[str, str], bool]:
+        """Per active pair of the controllers' shapes: whether it cannot stop in time."""
+        if self._rows is None:
+            return {}
+        s, ctl = env.state, env.controller
+        d, jd, dd, _ = self._rows.rows(s.q, qd, s.t, s.mode, braking=ctl.braking_act)
+        v = np.maximum(-dd, 0.0)
+        short = d < v * v / (2.0 * ctl.barrier.design(jd)) + v * SPEED_HORIZON
+        return dict(zip(self._rows.row_names(), (bool(x) for x in short), strict=True))
+
+    def recoverable(self, env: TaskEnv, delta: np.ndarray, s_max: float) -> float:
+        """The largest s ∈ [0, s_max] after which every pair can still stop (module
+        docstring)."""
+        before = {k for k, bad in self._short(env, env.state.qd).items() if bad}
+
+        def ok(s: float) -> bool:
+            return not any(bad and k not in before
+                           for k, bad in self._short(env, env.state.qd + s * delta).items())
+
+        if s_max <= 0.0 or ok(s_max):
+            return s_max
+        lo, hi = 0.0, s_max
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+        return lo
 
     def _impulse(self, env: TaskEnv) -> tuple[np.ndarray, list[int]]:
         n = len(self.vmax)
@@ -63,11 +108,14 @@ class Push:
             lim = self.vmax[i] if delta[i] > 0 else -self.vmax[i]
             room = (lim - qd[i]) / delta[i]
             s = min(s, max(0.0, room))
+        s_vel = s
+        s = self.recoverable(env, delta, s_vel)
         new = qd + s * delta
         env.sim.set_state(qd=new)
         size = float(np.abs(s * delta).max(initial=0.0))
         self.done.append({"t": env.state.t, "joints": [self.names[j] for j in joints],
-                          "max_dqd": size})
+                          "max_dqd": size,
+                          "recoverable_scale": s / s_vel if s_vel > 0 else 1.0})
         self.events.append({"t": env.state.t, "kind": "push",
                             "text": f"push on {', '.join(self.names[j] for j in joints)} "
                                     f"(max |Δq̇| {size:.2f})"})

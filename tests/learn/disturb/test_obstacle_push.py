@@ -72,3 +72,30 @@ def test_probes_are_seeded_per_trial() -> None:
     assert all(1.0 <= t <= 9.0 for t in a)
     kinds = [type(p).__name__ for p in probes_for(DisturbSpec("obstacle"), 0, 0, 5.0)]
     assert kinds == ["AppearingObstacle", "Measure"]
+
+
+def test_a_push_is_cut_to_what_the_controllers_can_still_stop(lever, env) -> None:
+    """Straight at the closest obstacle, from 16 mm: the full impulse would need more
+    braking distance than there is; the push keeps the largest scale that leaves enough."""
+    from reactdsl.control.barrier import SPEED_HORIZON
+
+    st = env.sampler.sample(np.random.default_rng([0, 5]))
+    env.reset(options={"state": st})
+    push = Push(np.random.default_rng(0), reference_s=5.0)
+    push.start(env)
+    ctl = env.controller
+    d, jd, _, _ = push._rows.rows(st.q, st.qd, st.t, st.mode, braking=ctl.braking_act)
+    moving = np.abs(jd).sum(axis=1) > 0
+    k = int(np.flatnonzero(moving)[np.argmin(d[moving])])
+    pair = push._rows.row_names()[k]
+    assert d[k] < 0.03
+    vmax = np.array([c.velocity for c in lever.world.coordinates])
+    toward = -jd[k] / np.abs(jd[k] / vmax).max()          # at the velocity limit, d falls
+    s = push.recoverable(env, toward, 1.0)
+    assert 0.0 < s < 1.0
+    d2, jd2, dd2, _ = push._rows.rows(st.q, st.qd + s * toward, st.t, st.mode,
+                                      braking=ctl.braking_act)
+    j = push._rows.row_names().index(pair)
+    v = max(-dd2[j], 0.0)
+    assert v > 0 and d2[j] >= v * v / (2 * ctl.barrier.design(jd2)[j]) + v * SPEED_HORIZON
+    assert push.recoverable(env, 1e-3 * toward, 1.0) == 1.0   # a nudge is left whole
