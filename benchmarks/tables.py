@@ -131,6 +131,7 @@ def planner_run(task: Path, args, out: Path) -> dict:
     from reactdsl.plan.protocol import PlannerTrial, evaluate_planner
 
     path = out / "planner.json"
+    n = args.planner_trials or args.trials
     if args.kept_only:
         for kept in (path, out / "planner-evaluation.json"):
             if kept.is_file():
@@ -142,11 +143,11 @@ def planner_run(task: Path, args, out: Path) -> dict:
     if path.is_file():
         old = json.loads(path.read_text())
         if (old.get("budget_s"), old.get("seed", 0)) == (args.planner_budget_s, args.seed):
-            done = [PlannerTrial(**t) for t in old["trials"]][:args.trials]
-    if len(done) >= args.trials:
+            done = [PlannerTrial(**t) for t in old["trials"]][:n]
+    if len(done) >= n:
         say(f"{task.stem}: planner: {len(done)} trials kept ({path})")
     else:
-        say(f"{task.stem}: planner: trials {len(done)}..{args.trials - 1} "
+        say(f"{task.stem}: planner: trials {len(done)}..{n - 1} "
             f"(budget {args.planner_budget_s:g} s)")
     trials = list(done)
 
@@ -158,7 +159,7 @@ def planner_run(task: Path, args, out: Path) -> dict:
 
     cfg = PlannerConfig(budget_s=args.planner_budget_s,
                         **({"max_nodes": args.planner_nodes} if args.planner_nodes else {}))
-    ev = evaluate_planner(task, trials=args.trials, seed=args.seed, config=cfg,
+    ev = evaluate_planner(task, trials=n, seed=args.seed, config=cfg,
                           workers=args.workers,
                           progress=not args.quiet, on_trial=keep, done=done)
     summary = ev.summary()
@@ -203,14 +204,21 @@ def table(rows: dict[str, dict]) -> str:
     for k in ("max", "median", "mean", "min"):
         out.append(f"| policies {k} | " + " | ".join(
             f_pct((rows[n]["success"] or {}).get(k)) for n in names) + " |\n")
-    out.append("| constraint planner | " + " | ".join(
-        f_pct(rows[n]["planner"].get("success_rate")) for n in names) + " |\n")
+    def f_plan(n: str) -> str:
+        pl = rows[n]["planner"]
+        starts = pl.get("trials")
+        more = f" ({starts} starts)" if starts not in (None, rows[n]["trials"]) else ""
+        return f_pct(pl.get("success_rate")) + (more if pl.get("success_rate") is not None
+                                                 else "")
+
+    out.append("| constraint planner | " + " | ".join(f_plan(n) for n in names) + " |\n")
     out.append("\nTable II: mean execution time (s) of the successful episodes\n\n" + head)
     for k in ("max", "median", "mean", "min"):
         out.append(f"| policies {k} | " + " | ".join(
             f_s((rows[n]["execution_time_s"] or {}).get(k)) for n in names) + " |\n")
     for key, label in (("execution_time_s", "planner execution"),
-                       ("planning_time_s", "planner planning"),
+                       ("planning_time_s", "planner planning (wall)"),
+                       ("planning_cpu_s", "planner planning (CPU s)"),
                        ("planning_plus_execution_s", "planner planning + execution")):
         out.append(f"| {label} | " + " | ".join(
             f_s(rows[n]["planner"].get(key)) for n in names) + " |\n")
@@ -241,6 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--planner", action=argparse.BooleanOptionalAction, default=True)
     p.add_argument("--planner-budget-s", type=float, default=60.0)
     p.add_argument("--planner-nodes", type=int, help="node budget of each plan")
+    p.add_argument("--planner-trials", type=int, help="the planner's starts (the first N of "
+                   "the policies' starts) [default: --trials]")
     p.add_argument("--workers", type=int, help="worker processes [default: all cores]")
     p.add_argument("--runs", type=Path, help="where policies are trained "
                    "[default: build/<task>/policy-seed<s>-<preset>]")

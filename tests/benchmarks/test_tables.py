@@ -80,3 +80,16 @@ def test_masked_policies_get_their_own_reports_and_column_head(tmp_path: Path, c
     pol = json.loads((tmp_path / "out" / "lever" / "policy-seed0-masked.json").read_text())
     assert pol["summary"]["train"]["action_mask"] == "reachable"
     assert not (tmp_path / "out" / "lever" / "policy-seed0.json").exists()
+
+
+def test_the_table_names_the_planners_starts_where_they_differ() -> None:
+    tables = _tables()
+    stats = {"max": 1.0, "median": 1.0, "mean": 1.0, "min": 1.0}
+    row = {"k": 1, "trials": 100, "preset": "bench", "success": stats,
+           "execution_time_s": {k: 20.0 for k in stats}, "back_and_forth_per_episode": 0.5}
+    planner = {"success_rate": 0.2, "trials": 10, "execution_time_s": 30.0,
+               "planning_time_s": 9.0, "planning_cpu_s": 4.5, "planning_plus_execution_s": 39.0}
+    out = tables.table({"a": {**row, "planner": planner},
+                        "b": {**row, "planner": {**planner, "trials": 100}}})
+    assert "| constraint planner | 20.0 % (10 starts) | 20.0 % |" in out
+    assert "| planner planning (CPU s) | 4.50 | 4.50 |" in out
