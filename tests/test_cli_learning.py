@@ -91,11 +91,12 @@ def test_evaluate_takes_the_rollout_size_from_the_command_line(trained: Path,
     report = tmp_path / "e.json"
     res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
                               "--trials", "1", "--workers", "1", "--rollout-actions", "2",
-                              "--rollout-steps", "3", "-o", str(report)])
+                              "--rollout-steps", "3", "--avoid-repeats", "-o", str(report)])
     assert res.exit_code == 0, res.output
-    assert "top 2 x 3 decisions" in res.output
+    assert "top 2 x 3 decisions" in res.output and "avoiding repeats" in res.output
     s = json.loads(report.read_text())["summary"]
-    assert s["rollout_config"] == {"enabled": True, "actions": 2, "steps": 3}
+    assert s["rollout_config"] == {"enabled": True, "actions": 2, "steps": 3,
+                                   "avoid_repeats": True}
     res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
                               "--rollout-steps", "0"])
     assert res.exit_code == 2
