@@ -12,21 +12,13 @@ from reactdsl.compiler import compile_task
 from reactdsl.env import ActionSet, TaskEnv
 from reactdsl.graph.checks import nominal_start
 from reactdsl.learn.episode import run_episode
-from reactdsl.learn.policy import Decider, Policy, RolloutConfig
+from reactdsl.learn.policy import Decider, RolloutConfig
 from reactdsl.learn.policy.revisits import Revisits
 from reactdsl.sim.state import State
 from reactdsl.spec.load import load_task
 from reactdsl.world.moving_frames import FrameTree
 
 ROOT = Path(__file__).resolve().parents[3]
-
-
-class FixedQ(Policy):
-    def __init__(self, q: np.ndarray, actions: ActionSet):
-        self.q, self.actions = np.asarray(q, dtype=float), actions
-
-    def q_values(self, obs: np.ndarray) -> np.ndarray:
-        return self.q.copy() if np.ndim(obs) == 1 else np.tile(self.q, (len(obs), 1))
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +56,7 @@ def test_a_moving_frame_makes_the_same_robot_state_new() -> None:
     assert r.taken(_state(q, t=1.0)) == set()    # 5 cm later: waiting was progress
 
 
-def test_a_self_loop_is_left_after_one_lap(lever) -> None:
+def test_a_self_loop_is_left_after_one_lap(lever, fixed_q) -> None:
     """Q prefers staying in the grasp, which never reaches the goal; the second best, opening
     the lever, does. Greedy stays forever; with repeats avoided, the episode comes back to a
     state it stayed from, leaves 'stay' out, and opens the lever."""
@@ -75,7 +67,7 @@ def test_a_self_loop_is_left_after_one_lap(lever) -> None:
     goal = c.graph.goal[0]
     q = np.full(len(env.actions), -8.0)
     q[held], q[goal] = -5.0, -6.0
-    policy = FixedQ(q, env.actions)
+    policy = fixed_q(q, env.actions)
 
     def episode(avoid: bool):
         cfg = RolloutConfig(enabled=False, avoid_repeats=avoid)
@@ -91,12 +83,12 @@ def test_a_self_loop_is_left_after_one_lap(lever) -> None:
     assert again.actions == res.actions
 
 
-def test_every_action_tried_falls_back_to_the_plain_choice(lever) -> None:
+def test_every_action_tried_falls_back_to_the_plain_choice(lever, fixed_q) -> None:
     c, env = lever
     q0 = nominal_start(c.symbols)
     env.reset(options={"state": State(q0, np.zeros_like(q0), 0.0, c.graph.start)})
     q = -np.arange(len(env.actions), dtype=float)
-    d = Decider(FixedQ(q, env.actions), env, RolloutConfig(enabled=False, avoid_repeats=True))
+    d = Decider(fixed_q(q, env.actions), env, RolloutConfig(enabled=False, avoid_repeats=True))
     for a in range(len(env.actions)):
         d.revisits.record(env.state, a)
     assert d.decide(env.observe()).action == 0

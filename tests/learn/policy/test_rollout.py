@@ -11,20 +11,10 @@ from reactdsl.compiler import compile_task
 from reactdsl.env import ActionSet, TaskEnv
 from reactdsl.graph.checks import nominal_start
 from reactdsl.learn.episode import back_and_forth
-from reactdsl.learn.policy import Decider, Policy, RolloutConfig
+from reactdsl.learn.policy import Decider, RolloutConfig
 from reactdsl.sim.state import State
 
 ROOT = Path(__file__).resolve().parents[3]
-
-
-class FixedQ(Policy):
-    """Q(s, ·) = a fixed vector: a policy whose greedy choice is known."""
-
-    def __init__(self, q: np.ndarray, actions: ActionSet):
-        self.q, self.actions = np.asarray(q, dtype=float), actions
-
-    def q_values(self, obs: np.ndarray) -> np.ndarray:
-        return self.q.copy() if np.ndim(obs) == 1 else np.tile(self.q, (len(obs), 1))
 
 
 @pytest.fixture(scope="module")
@@ -41,13 +31,13 @@ def held_env(tmp_path_factory):
     return env, held, c.graph.goal[0]
 
 
-def test_rollout_overrules_a_wrong_argmax(held_env) -> None:
+def test_rollout_overrules_a_wrong_argmax(held_env, fixed_q) -> None:
     env, held, goal = held_env
     start = env.clone_state()
     q = np.full(len(env.actions), -8.0)
     q[held] = -5.0     # greedy: stay in the grasp (never reaches the goal)
     q[goal] = -6.0     # second best: open the lever (reaches the goal in ~3 s)
-    policy = FixedQ(q, env.actions)
+    policy = fixed_q(q, env.actions)
     greedy = Decider(policy, env, RolloutConfig(enabled=False)).decide(env.observe())
     assert greedy.action == held and greedy.scores == {}
     dec = Decider(policy, env, RolloutConfig(actions=2, steps=4)).decide(env.observe())
@@ -74,7 +64,7 @@ def test_rollout_config_overrides_the_tasks_size_only_where_given(held_env) -> N
     assert cfg.describe() == f"on (top 8 x {learning.rollout.steps} decisions)"
 
 
-def test_a_masked_policy_never_picks_or_rolls_out_a_forbidden_action(held_env) -> None:
+def test_a_masked_policy_never_picks_or_rolls_out_a_forbidden_action(held_env, fixed_q) -> None:
     env, held, goal = held_env
     c = env.compiled
     masked = ActionSet.from_task(c, 0, 2, mask="reachable")
@@ -85,14 +75,14 @@ def test_a_masked_policy_never_picks_or_rolls_out_a_forbidden_action(held_env) -
     q = np.linspace(-9.0, -3.0, len(masked))
     q[goal] = 0.0      # the best Q, but the goal is no neighbour of the start mode
     q[held] = -1.0
-    greedy = Decider(FixedQ(q, masked), start_env, RolloutConfig(enabled=False)).decide(obs)
+    greedy = Decider(fixed_q(q, masked), start_env, RolloutConfig(enabled=False)).decide(obs)
     assert greedy.action == held and greedy.q_values[goal] == -np.inf
     n_allowed = len(masked.allowed_in(c.graph.start))
-    wide = Decider(FixedQ(q, masked), start_env, RolloutConfig(actions=len(masked), steps=1))
+    wide = Decider(fixed_q(q, masked), start_env, RolloutConfig(actions=len(masked), steps=1))
     dec = wide.decide(obs)
     assert goal not in dec.scores and len(dec.scores) == n_allowed < len(masked)
     assert np.isfinite(list(dec.scores.values())).all()
     # the same Q without the mask: the goal switch is chosen
     unmasked = ActionSet(masked.modes, masked.configs)
-    assert Decider(FixedQ(q, unmasked), start_env,
+    assert Decider(fixed_q(q, unmasked), start_env,
                    RolloutConfig(enabled=False)).decide(obs).action == goal
