@@ -65,17 +65,6 @@ def _user_errors(file: Path):
         raise typer.Exit(1) from None
 
 
-def _check_time_cap(compiled, time_cap: float | None) -> None:
-    """--time-cap only where time changes nothing but the observation: no moving frames."""
-    frames = compiled.world.frames
-    moving = [n for n in frames.specs if frames.moves(n)]
-    if time_cap is not None and moving:
-        err.print(f"error: --time-cap: {compiled.task.name} has moving frames "
-                  f"({', '.join(moving)}), whose poses the time entry tells the policy; "
-                  "leave --time-cap out", markup=False, soft_wrap=True)
-        raise typer.Exit(EXIT_INVALID)
-
-
 RUN_ENTRIES = ("data", "checkpoints", "logs", "policy.zip", "train.json")
 """What ``train`` writes into its run folder (``learn.train``)."""
 
@@ -110,10 +99,6 @@ RepeatsOpt = Annotated[bool | None, typer.Option(
     "--avoid-repeats/--allow-repeats", help="Leave out the actions already taken from a "
     "matching earlier state of the episode (breaks cycles of controllers taking turns) "
     "[default: the task's learning.rollout.avoid_repeats].", show_default=False)]
-TimeCapOpt = Annotated[float | None, typer.Option(
-    "--time-cap", min=0.0, help="The policy sees the time entry of its observation up to "
-    "this many seconds (for tasks without moving frames whose data episodes were shorter "
-    "than the horizon; the simulation's time is unchanged).", show_default=False)]
 RolloutActionsOpt = Annotated[int | None, typer.Option(
     "--rollout-actions", min=1, help="Roll out this many top actions (k) instead of the "
     "task's learning.rollout.actions.")]
@@ -199,7 +184,6 @@ def run(
     rollout_actions: RolloutActionsOpt = None,
     rollout_steps: RolloutStepsOpt = None,
     avoid_repeats: RepeatsOpt = None,
-    time_cap: TimeCapOpt = None,
     trajectory: Annotated[Path | None, typer.Option(
         "--trajectory", "-t", help="Write the trajectory (t, q, qd, mode per control step) "
         "as .npz [default: <policy folder>/run-seed<N>.npz].")] = None,
@@ -233,13 +217,12 @@ def run(
     with _user_errors(file):
         compiled = compile_task(file)
         pol.check_task(compiled)
-        _check_time_cap(compiled, time_cap)
         env = TaskEnv(compiled, actions=pol.actions)
         state = load_start(start, compiled) if start is not None else \
             env.sampler.sample(np.random.default_rng([seed, 0]))
         decider = Decider(pol, env, RolloutConfig.from_spec(
             compiled.task.learning, enabled=rollout, actions=rollout_actions,
-            steps=rollout_steps, avoid_repeats=avoid_repeats, time_cap_s=time_cap))
+            steps=rollout_steps, avoid_repeats=avoid_repeats))
         with err.status("running the episode", spinner="dots"):
             res = run_episode(env, decider, start=state, record=True,
                               probes=[Measure(series=True)])
@@ -322,7 +305,6 @@ def evaluate(
     rollout_actions: RolloutActionsOpt = None,
     rollout_steps: RolloutStepsOpt = None,
     avoid_repeats: RepeatsOpt = None,
-    time_cap: TimeCapOpt = None,
     workers: Annotated[int | None, typer.Option(help="Worker processes [default: all "
                                                 "cores].")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="JSON report "
@@ -364,10 +346,9 @@ def evaluate(
     with _user_errors(file):
         Policy.load(policy)  # a bad policy file fails before the compile and the workers
         compiled = compile_task(file)
-        _check_time_cap(compiled, time_cap)
         cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout,
                                       actions=rollout_actions, steps=rollout_steps,
-                                      avoid_repeats=avoid_repeats, time_cap_s=time_cap)
+                                      avoid_repeats=avoid_repeats)
     if disturb:
         _evaluate_disturbed(file, compiled, policy, trials, seed, rollout, cfg, workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,

@@ -19,12 +19,6 @@ turns). The simulation is the same deterministic controller and integrator the r
 Repeats (``learning.rollout.avoid_repeats``, off by default; greedy decisions too): the
 actions already taken in this episode from a matching earlier state (``revisits``) are left
 out of the candidates, unless that leaves none.
-
-Time cap (``time_cap_s``, ``evaluate --time-cap S``; off by default): the policy sees the time
-entry of its observation as min(t, S) — the state's time, its dynamics, the horizon are
-unchanged. For a task without moving frames the time changes nothing in the dynamics, but a
-policy trained on data episodes of n decisions from t = 0 (30 s in the bench preset) has
-never seen a later t: its Q-values there are extrapolated.
 """
 
 from __future__ import annotations
@@ -50,33 +44,26 @@ class RolloutConfig:
     steps: int = 4
     gamma: float = 0.95
     avoid_repeats: bool = False
-    time_cap_s: float | None = None
 
     @classmethod
     def from_spec(cls, learning: LearningSpec, *, enabled: bool = True,
                   actions: int | None = None, steps: int | None = None,
-                  avoid_repeats: bool | None = None,
-                  time_cap_s: float | None = None) -> RolloutConfig:
+                  avoid_repeats: bool | None = None) -> RolloutConfig:
         """The task's ``learning.rollout`` and γ; ``enabled=False`` turns it off; ``actions``,
-        ``steps``, ``avoid_repeats``: override the task's (None: the task's); ``time_cap_s``:
-        see the module docstring (None: none)."""
+        ``steps``, ``avoid_repeats``: override the task's (None: the task's)."""
         r = learning.rollout
         return cls(enabled and r.enabled, r.actions if actions is None else actions,
                    r.steps if steps is None else steps, learning.gamma,
-                   r.avoid_repeats if avoid_repeats is None else avoid_repeats, time_cap_s)
+                   r.avoid_repeats if avoid_repeats is None else avoid_repeats)
 
     def describe(self) -> str:
         """'on (top 4 x 4 decisions)' or 'off', and ', avoiding repeats'."""
         out = f"on (top {self.actions} x {self.steps} decisions)" if self.enabled else "off"
-        out += ", avoiding repeats" if self.avoid_repeats else ""
-        return out + (f", time seen up to {self.time_cap_s:g} s" if self.time_cap_s else "")
+        return out + (", avoiding repeats" if self.avoid_repeats else "")
 
     def to_json(self) -> dict:
-        out = {"enabled": self.enabled, "actions": self.actions, "steps": self.steps,
-               "avoid_repeats": self.avoid_repeats}
-        if self.time_cap_s is not None:
-            out["time_cap_s"] = self.time_cap_s
-        return out
+        return {"enabled": self.enabled, "actions": self.actions, "steps": self.steps,
+                "avoid_repeats": self.avoid_repeats}
 
 
 @dataclass
@@ -115,17 +102,8 @@ class Decider:
             self.revisits.record(self.env.state, d.action)
         return d
 
-    def _seen(self, env: TaskEnv, obs: np.ndarray) -> np.ndarray:
-        """The observation the policy is given (with the time cap applied)."""
-        cap = self.config.time_cap_s
-        if cap is None or env.state.t <= cap:
-            return obs
-        s = env.state.copy()
-        s.t = cap
-        return env.obs_map(s)
-
     def _decide(self, obs: np.ndarray) -> Decision:
-        q = self.policy.masked_q(self._seen(self.env, obs))
+        q = self.policy.masked_q(obs)
         order = np.argsort(-q, kind="stable")
         order = order[: int(np.isfinite(q).sum()) or len(order)]
         if self.revisits is not None:
@@ -154,4 +132,4 @@ class Decider:
                 return g
             if truncated:
                 break
-        return g + discount * float(np.max(self.policy.masked_q(self._seen(env, obs))))
+        return g + discount * float(np.max(self.policy.masked_q(obs)))
