@@ -130,17 +130,31 @@ def validate_s() -> float:
     return min(times)
 
 
+@pytest.fixture(scope="module")
+def python_s() -> float:
+    """Wall time of the interpreter's own start-up here and now (``site`` and the .pth files;
+    the longer of three): before it ends, a Ctrl-C is Python's to report."""
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "pass"], capture_output=True, env=ENV, timeout=60)
+        times.append(time.perf_counter() - t0)
+    return max(times)
+
+
 @pytest.mark.parametrize("fraction", [0.1, 0.2, 0.35, 0.5, 0.65, 0.8, 0.9, 0.97, 1.05, 1.3])
-def test_sigint_during_start_up_is_one_line(fraction: float, validate_s: float) -> None:
+def test_sigint_during_start_up_is_one_line(fraction: float, validate_s: float,
+                                            python_s: float) -> None:
     """A Ctrl-C anywhere in ``reactdsl validate`` (start-up, reading the file, printing, the
     interpreter's shutdown): one line ``interrupted`` and exit code 130, or, after the work,
     exit code 0 with the work's output. Out of reach: Python's own start-up before
     ``reactdsl/__init__`` runs (``site`` and the environment's ``.pth`` files, ~10-40 ms on
-    this machine), where Python prints its own ``KeyboardInterrupt``; the smallest fraction
-    stays clear of it."""
+    this machine), where Python prints its own ``KeyboardInterrupt``: the signal waits at
+    least 1.5 times the interpreter's start-up measured now (on a loaded machine 0.1 of
+    ``validate`` once fell inside it)."""
     proc = subprocess.Popen([*_exe(), *VALIDATE], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, env=ENV, text=True)
-    time.sleep(fraction * validate_s)
+    time.sleep(max(fraction * validate_s, 1.5 * python_s))
     proc.send_signal(signal.SIGINT)
     out, errs = proc.communicate(timeout=60)
     assert "Traceback" not in errs, errs
