@@ -206,10 +206,11 @@ def table(rows: dict[str, dict]) -> str:
             f_pct((rows[n]["success"] or {}).get(k)) for n in names) + " |\n")
     def f_plan(n: str) -> str:
         pl = rows[n]["planner"]
+        if pl.get("success_rate") is None:
+            return "-"
         starts = pl.get("trials")
-        more = f" ({starts} starts)" if starts not in (None, rows[n]["trials"]) else ""
-        return f_pct(pl.get("success_rate")) + (more if pl.get("success_rate") is not None
-                                                 else "")
+        return f_pct(pl["success_rate"]) + (
+            f" ({starts} starts)" if starts not in (None, rows[n]["trials"]) else "")
 
     out.append("| constraint planner | " + " | ".join(f_plan(n) for n in names) + " |\n")
     out.append("\nTable II: mean execution time (s) of the successful episodes\n\n" + head)

@@ -125,7 +125,7 @@ class Poser:
         return pin.SE3(np.asarray(r), np.asarray(p).reshape(3))
 
     def moving_frames(self) -> list[str]:
-        return [n for n in self.world.frames.specs if self.world.frames.moves(n)]
+        return self.world.frames.moving()
 
     def poses(self, body_list: list[Body], q: np.ndarray, t: float) -> list[np.ndarray]:
         pin.forwardKinematics(self.world.model, self.data, np.asarray(q, dtype=float))

@@ -52,6 +52,20 @@ class FrameTree:
             name = f.parent
         return False
 
+    def moving(self) -> list[str]:
+        """Names of the frames that move (by their own motion or an ancestor's)."""
+        return [n for n in self.specs if self.moves(n)]
+
+    def pose_function(self, names: list[str]) -> ca.Function:
+        """t (s) ↦ the world poses of ``names`` stacked, 12 entries each: p (m), then R
+        column by column (CasADi's ``vec``)."""
+        t = ca.SX.sym("t")
+        parts = []
+        for name in names:
+            p, r = self.world_pose(name, t)
+            parts += [p, ca.vec(r)]
+        return ca.Function("frame_poses", [t], [ca.vertcat(*parts)])
+
     def carrier(self, name: str) -> str | None:
         """The robot link or gripper ('robot/link') a frame is fixed on, through its parents;
         None for frames in the world (static or moving)."""

@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-import casadi as ca
 import coal
 import numpy as np
 import pinocchio as pin
@@ -39,12 +38,6 @@ COARSE_S = 0.25
 MAX_SAMPLES = 20_000
 
 
-def _frame_fn(frames, name: str) -> ca.Function:
-    t = ca.SX.sym("t")
-    p, r = frames.world_pose(name, t)
-    return ca.Function("carried", [t], [ca.vertcat(p, ca.reshape(r, 9, 1))])
-
-
 class CarriedPaths:
     """The carried bodies of ``env``'s task and their frames' motion (built once per episode)."""
 
@@ -53,10 +46,7 @@ class CarriedPaths:
         self.world = w
         self.bodies = [b for b in bodies if b.shape is not None]
         self.poser = Poser(w)
-        self._fns: dict[str, ca.Function] = {}
-        for name in w.frames.specs:
-            if w.frames.moves(name):
-                self._fns[name] = _frame_fn(w.frames, name)
+        self._fns = {name: w.frames.pose_function([name]) for name in w.frames.moving()}
         objects = {o.name: o for o in w.task.objects}
         self._rest = {name: {p: pl.surface for p, pl in o.placements.items()
                              if pl.surface in self._fns}

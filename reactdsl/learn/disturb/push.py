@@ -13,10 +13,11 @@ as an appearing obstacle must (``obstacle``): with q̇ = q̇₀ + s Δ, every pa
 controllers' shapes that approaches (ḋ_k < 0 on the capsules, which contain the true shapes)
 needs d_k ≥ v_k²/(2 a_k) + v_k Δt, v_k = −ḋ_k, a_k the barrier's design deceleration of the
 pair and Δt = ``barrier.SPEED_HORIZON``. Closer than that no controller stops in time: on
-``tasks/delta.yaml`` impulses of up to 2.6 rad/s drove the tool into a carrier disc from a
-few cm (session 8). The largest such s (bisection, 12 halvings) is applied; a pair that
-already fails the test before the push is left out of it (the push does not make it so).
-The report gives the scale each push kept (``recoverable_scale``, 1 = untouched).
+``tasks/delta.yaml`` impulses of up to 2.6 rad/s were followed by the tool or a held box
+7–19 mm inside the carriers (session 8: 5 of 40 pushed episodes). The largest such s
+(bisection, 12 halvings) is applied; a pair that already fails the test before the push is
+left out of it (the push does not make it so). The report gives the scale each push kept
+(``recoverable_scale``, 1 = untouched).
 """
 
 from __future__ import annotations

@@ -21,7 +21,6 @@ no two states match. Angles of continuous joints are compared as they are (not m
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 
 from ...compiler import CompiledTask
@@ -33,15 +32,8 @@ class Revisits:
         self.tol_q = tol_q
         self.tol_qd = tol_qd
         frames = compiled.world.frames
-        moving = [n for n in frames.specs if frames.moves(n)]
-        self._frames = None
-        if moving:
-            t = ca.SX.sym("t")
-            parts = []
-            for name in moving:
-                p, r = frames.world_pose(name, t)
-                parts += [p, ca.reshape(r, 9, 1)]
-            self._frames = ca.Function("moving_frames", [t], [ca.vertcat(*parts)])
+        moving = frames.moving()
+        self._frames = frames.pose_function(moving) if moving else None
         self._seen: list[tuple[int, np.ndarray, np.ndarray, np.ndarray, set[int]]] = []
 
     def clear(self) -> None:
