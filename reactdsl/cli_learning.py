@@ -40,6 +40,12 @@ class ActionMaskChoice(StrEnum):
     reachable = "reachable"
 
 
+class ObserveTimeChoice(StrEnum):
+    auto = "auto"
+    always = "always"
+    never = "never"
+
+
 class Meshes(StrEnum):
     collision = "collision"
     visual = "visual"
@@ -138,6 +144,9 @@ def train(
         help="Override learning.action_mask: 'reachable' offers in each mode only its own "
         "switch, those to its neighbours and the random targets; 'none' every action (the "
         "paper). A masked run's default folder ends in -masked.")] = None,
+    observe_time: Annotated[ObserveTimeChoice | None, typer.Option(
+        help="Override learning.observe_time: 'auto' puts t in the observation only when a "
+        "frame moves, 'always' on every task (the paper), 'never' nowhere.")] = None,
     tensorboard: Annotated[bool | None, typer.Option(
         "--tensorboard/--no-tensorboard", help="TensorBoard event files in logs/ [default: "
         "when tensorboard is installed].")] = None,
@@ -159,7 +168,8 @@ def train(
         raise typer.Exit(EXIT_INVALID)
     chosen = PRESETS[name] if name else Preset()
     overrides = {k: v for k, v in (("episodes", episodes), ("epochs", epochs),
-                                   ("action_mask", action_mask and action_mask.value))
+                                   ("action_mask", action_mask and action_mask.value),
+                                   ("observe_time", observe_time and observe_time.value))
                  if v is not None}
     output_folder("--output", output)
     _run_folder(output)
@@ -217,7 +227,7 @@ def run(
     with _user_errors(file):
         compiled = compile_task(file)
         pol.check_task(compiled)
-        env = TaskEnv(compiled, actions=pol.actions)
+        env = TaskEnv(compiled, actions=pol.actions, observe_time=pol.observes_time)
         state = load_start(start, compiled) if start is not None else \
             env.sampler.sample(np.random.default_rng([seed, 0]))
         decider = Decider(pol, env, RolloutConfig.from_spec(

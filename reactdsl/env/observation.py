@@ -7,6 +7,15 @@ u = π; unbounded prismatic: l = −1 m, u = 1 m), velocity bounds v and the hor
 
 Every entry is about in [−1, 1] for valid states; the vector is clipped to ±``BOUND`` so that it
 always lies in the observation space (a far-off unbounded coordinate saturates).
+
+The time entry is left out (``time=False``) where nothing in the world depends on t: then the
+dynamics, the constraints and the reward are the same at every t, and the entry only lets the
+network key on how long an episode has run. That is harmful, not neutral: offline episodes
+start at t = 0 and last ``max_steps`` decisions, so an evaluation past that time feeds the
+network inputs it never saw (measured on pr2 seed 1 at revision 3: 30 of 31 failures held the
+door past t = 30 s, where "open the door", forced, switched in 4 s but ranked 9th–10th; with
+only t set back to 5–15 s it ranked first in 3 of 4). ``learning.observe_time`` chooses:
+``auto`` observes t exactly when the task has a moving frame (``world.moving_frames``).
 """
 
 from __future__ import annotations
@@ -22,8 +31,31 @@ from ..sim.state import State
 BOUND = 5.0
 
 
+def observes_time(compiled: CompiledTask, setting: str | None = None) -> bool:
+    """Whether the observation has the time entry: ``setting`` ("auto", "always" or "never";
+    None: the task's ``learning.observe_time``). "auto": exactly when a frame moves."""
+    setting = compiled.task.learning.observe_time if setting is None else setting
+    if setting == "auto":
+        return bool(compiled.world.frames.moving())
+    if setting in ("always", "never"):
+        return setting == "always"
+    raise ValueError(f"observe_time must be 'auto', 'always' or 'never', not {setting!r}")
+
+
+def time_entry(observation: dict) -> bool:
+    """Whether a policy's recorded observation (``ObservationMap.to_json``) has the time entry;
+    files written before the choice existed have no ``time`` key and all observed t."""
+    time = observation.get("time", True)
+    if not isinstance(time, bool):
+        raise TypeError(f"observation.time must be true or false, not {time!r}")
+    return time
+
+
 class ObservationMap:
-    def __init__(self, compiled: CompiledTask, horizon_s: float):
+    """``o(s)`` above; ``time``: whether the entry 2 t / T − 1 is in it (None: the task's
+    ``learning.observe_time``, see ``observes_time``)."""
+
+    def __init__(self, compiled: CompiledTask, horizon_s: float, time: bool | None = None):
         coords = compiled.world.coordinates
         self.wrap = np.array([c.wraps for c in coords])
         unbounded = np.where(self.wrap, math.pi, 1.0)
@@ -34,7 +66,8 @@ class ObservationMap:
         self.horizon = float(horizon_s)
         self.n_modes = len(compiled.graph.modes)
         self.nq = len(coords)
-        self.dim = 2 * self.nq + 1 + self.n_modes
+        self.time = observes_time(compiled) if time is None else bool(time)
+        self.dim = 2 * self.nq + int(self.time) + self.n_modes
         self.space = spaces.Box(-BOUND, BOUND, shape=(self.dim,), dtype=np.float32)
 
     def __call__(self, state: State) -> np.ndarray:
@@ -43,10 +76,11 @@ class ObservationMap:
         n = self.nq
         out[:n] = 2.0 * (q - self.lo) / (self.hi - self.lo) - 1.0
         out[n:2 * n] = state.qd / self.vmax
-        out[2 * n] = 2.0 * state.t / self.horizon - 1.0
-        out[2 * n + 1 + state.mode] = 1.0
+        if self.time:
+            out[2 * n] = 2.0 * state.t / self.horizon - 1.0
+        out[2 * n + int(self.time) + state.mode] = 1.0
         return np.clip(out, -BOUND, BOUND).astype(np.float32)
 
     def to_json(self) -> dict:
         return {"lo": self.lo.tolist(), "hi": self.hi.tolist(), "vmax": self.vmax.tolist(),
-                "horizon_s": self.horizon, "n_modes": self.n_modes}
+                "horizon_s": self.horizon, "n_modes": self.n_modes, "time": self.time}

@@ -4,7 +4,8 @@ docs/architecture.md, "Environment").
 - action a ∈ Discrete(|Σ| + N_r): run controller a (``actions.ActionSet``) for one decision
   period Δ = 1 / ``learning.decision_hz`` (1 s by default), i.e. Δ · rate_hz control steps
   (200 at 200 Hz), stopping early when the goal set is reached;
-- observation: ``observation.ObservationMap`` (normalised q, q̇, t, one-hot mode);
+- observation: ``observation.ObservationMap`` (normalised q, q̇, t, one-hot mode; the t entry
+  as ``observe_time`` says, None: the task's ``learning.observe_time``);
 - reward −1 per decision; terminated in the goal set (``goal.GoalSet``); truncated once
   t ≥ ``learning.horizon_s`` (60 s by default);
 - ``info``: ``mode`` (index) and ``mode_label``, ``t`` (s), the decision's QP events
@@ -54,7 +55,7 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
     def __init__(self, task: str | Path | CompiledTask, *, actions: ActionSet | None = None,
                  targets_seed: int | None = None, starts: Literal["start", "any"] = "start",
                  build_dir: str | Path | None = None, solver: str | None = None,
-                 render_mode: None = None):
+                 render_mode: None = None, observe_time: bool | None = None):
         compiled = task if isinstance(task, CompiledTask) else compile_task(task, build_dir)
         self.compiled = compiled
         learning = compiled.task.learning
@@ -66,7 +67,7 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
         if starts not in ("start", "any"):
             raise ValueError(f"starts must be 'start' or 'any', not {starts!r}")
         self.starts = starts
-        self.obs_map = ObservationMap(compiled, learning.horizon_s)
+        self.obs_map = ObservationMap(compiled, learning.horizon_s, observe_time)
         self.goal = GoalSet(compiled)
         self.horizon = learning.horizon_s
         self.controller = Controller(compiled, solver=solver)

@@ -101,7 +101,7 @@ def _init(task: str, policy: str, build_dir: str | None, rollout: RolloutConfig,
     torch.set_num_threads(1)
     compiled = compile_task(task, build_dir)
     pol = Policy.load(policy, compiled)
-    env = TaskEnv(compiled, actions=pol.actions)
+    env = TaskEnv(compiled, actions=pol.actions, observe_time=pol.observes_time)
     _WORKER.update(env=env, decider=Decider(pol, env, rollout))
 
 

@@ -9,11 +9,11 @@ A preset fills in what the task file leaves open. Precedence, highest first:
 4. the defaults of ``LearningSpec`` (which are the paper's values).
 
 ``paper`` is §V-A as written: N_r = 20 random targets, 10^4 data episodes of at most 1000
-decisions, actions repeated 0–10 extra times, γ = 0.95, Adam at 10^-4, batch 320, 100 epochs
-(dueling + double Q and the target update after every epoch are not settings: the network and
-the trainer always do that; the 1 Hz decision rate is the task's ``learning.decision_hz``,
-1 Hz by default). ``quick`` finishes in minutes on two cores on the lever (``learn.train``
-says why each value differs from the paper's, measured).
+decisions, actions repeated 0–10 extra times, γ = 0.95, Adam at 10^-4, batch 320, 100 epochs,
+t in the observation on every task (dueling + double Q and the target update after every
+epoch are not settings: the network and the trainer always do that; the 1 Hz decision rate is
+the task's ``learning.decision_hz``, 1 Hz by default). ``quick`` finishes in minutes on two
+cores on the lever (``learn.train`` says why each value differs from the paper's, measured).
 """
 
 from __future__ import annotations
@@ -39,6 +39,8 @@ class Preset:
     gamma: float | None = None
     action_mask: str | None = None
     """``none`` or ``reachable`` (``env.action_mask``)."""
+    observe_time: str | None = None
+    """``auto``, ``always`` or ``never`` (``env.observation``)."""
     name: str = ""
     """Names the run folder (``policy-seed<N>-<name>``); empty: no suffix."""
 
@@ -66,7 +68,8 @@ class Preset:
 
 
 PAPER = Preset(episodes=10_000, max_steps=1000, repeat=(0, 10), epochs=100, random_targets=20,
-               batch_size=320, learning_rate=1e-4, gamma=0.95, name="paper")
+               batch_size=320, learning_rate=1e-4, gamma=0.95, observe_time="always",
+               name="paper")
 QUICK = Preset(episodes=800, max_steps=15, repeat=(0, 3), epochs=300, random_targets=8,
                batch_size=64, learning_rate=1e-3, name="quick")
 BENCH = Preset(episodes=1000, max_steps=30, repeat=(0, 5), epochs=150, random_targets=8,

@@ -38,7 +38,7 @@ from typing import Any, Literal
 
 from ..compiler import CompiledTask, compile_task
 from ..env.actions import ActionSet
-from ..env.observation import ObservationMap
+from ..env.observation import ObservationMap, observes_time
 from ..files import atomic_write_text
 from .common.progress import progress_bar
 from .common.task_hash import task_hash
@@ -62,6 +62,8 @@ class TrainResult:
     final_loss: float
     preset: dict[str, Any] | None = None
     """The preset's values as applied (after the task's and the command line's)."""
+    observe_time: bool = True
+    """Whether the observation has the time entry (``env.observation``)."""
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
@@ -94,18 +96,19 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
     name = "-".join(filter(None, (chosen.name, "masked" if actions.mask else "")))
     out = Path(out_dir) if out_dir is not None else default_out_dir(compiled, seed, name)
     gen = GenerationConfig.from_spec(learning, seed=seed, **chosen.data_overrides())
+    observe = observes_time(compiled, chosen.observe_time)
     mask = ", reachable-action mask" if actions.mask else ""
     say(f"data: {gen.episodes} episodes of at most {gen.max_steps} decisions, "
         f"{len(actions)} actions ({actions.n_modes} modes + {len(actions.configs)} random "
-        f"targets{mask}) -> {out / 'data'}")
+        f"targets{mask}), t {'' if observe else 'not '}observed -> {out / 'data'}")
     t0 = time.perf_counter()
     generate(task, out / "data", gen, actions, workers=workers, executor=executor,
-             address=address, build_dir=build_dir, progress=progress)
+             address=address, build_dir=build_dir, progress=progress, observe_time=observe)
     data, meta = load_dataset(out / "data")
     # a resumed run reports the whole run: every generation run's wall time (data/meta.json)
     data_s = float(meta.get("wall_s") or time.perf_counter() - t0)
     cfg = OfflineConfig.from_spec(learning, seed=seed, **chosen.training_overrides())
-    obs_map = ObservationMap(compiled, learning.horizon_s)
+    obs_map = ObservationMap(compiled, learning.horizon_s, observe)
     say(f"training: {len(data)} transitions, {cfg.epochs} epochs of batch {cfg.batch_size} "
         f"-> {out / 'checkpoints'}")
     t1 = time.perf_counter()
@@ -126,7 +129,7 @@ def train(task: str | Path, *, out_dir: str | Path | None = None, quick: bool = 
                      "action_mask": "reachable" if actions.mask else "none"})
     path = policy.save(out / "policy.zip")
     res = TrainResult(path, out, len(data), gen.episodes, data_s, train_s, cfg.epochs,
-                      final_loss, chosen.to_json())
+                      final_loss, chosen.to_json(), observe)
     atomic_write_text(out / "train.json", json.dumps(res.to_json(), indent=1) + "\n")
     return res
 

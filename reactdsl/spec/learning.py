@@ -45,6 +45,12 @@ class LearningSpec(Strict):
         description="'none': every controller in every mode (the paper); 'reachable': in "
                     "mode σ only k_σ, switches to σ's neighbours and the random targets "
                     "(env/action_mask.py).")
+    observe_time: Literal["auto", "always", "never"] = Field(
+        default="auto",
+        description="Whether the observation has the time entry 2 t / T − 1: 'auto': only "
+                    "when a frame moves (elsewhere nothing depends on t, and the entry only "
+                    "tells the network how long the episode has run, past the data's "
+                    "max_steps a time it never saw); 'always': the paper's observation.")
     seed: int = Field(default=0, ge=0)
 
     @model_validator(mode="after")

@@ -32,7 +32,10 @@ def test_spaces_follow_the_task(lever) -> None:
     env = TaskEnv(lever)
     n_modes = len(lever.graph.modes)
     assert env.action_space.n == n_modes + lever.task.controller.random_targets
-    assert env.observation_space.shape == (2 * lever.world.nq + 1 + n_modes,)
+    # no frame of the lever moves: no time entry (env/observation.py)
+    assert env.observation_space.shape == (2 * lever.world.nq + n_modes,)
+    assert TaskEnv(lever, observe_time=True).observation_space.shape == \
+        (2 * lever.world.nq + 1 + n_modes,)
 
 
 def test_reset_is_deterministic_and_in_the_start_mode(lever) -> None:
@@ -44,8 +47,11 @@ def test_reset_is_deterministic_and_in_the_start_mode(lever) -> None:
     assert not np.array_equal(a, c)
     assert env.state.mode == lever.graph.start
     n = lever.world.nq
-    assert a[2 * n] == -1.0  # t = 0
-    assert a[2 * n + 1 + lever.graph.start] == 1.0
+    assert a[2 * n + lever.graph.start] == 1.0
+    timed = TaskEnv(lever, observe_time=True)
+    t, _ = timed.reset(seed=5)
+    np.testing.assert_array_equal(np.delete(t, 2 * n), a)
+    assert t[2 * n] == -1.0  # t = 0
 
 
 def test_a_step_is_one_decision_period_of_simulation(lever) -> None:

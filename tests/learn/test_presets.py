@@ -23,6 +23,7 @@ def test_paper_preset_is_section_v_a() -> None:
         (20, 10_000, 1000, (0, 10))
     assert (PAPER.gamma, PAPER.learning_rate, PAPER.batch_size, PAPER.epochs) == \
         (0.95, 1e-4, 320, 100)
+    assert PAPER.observe_time == "always"  # the paper's observation has t on every task
     d = LearningSpec()   # the spec's defaults are the paper's too
     assert (d.episodes, d.max_steps, list(d.repeat), d.gamma, d.learning_rate, d.batch_size,
             d.epochs, d.decision_hz) == (10_000, 1000, [0, 10], 0.95, 1e-4, 320, 100, 1.0)
@@ -58,6 +59,25 @@ def test_train_paper_preset_tiny(tmp_path: Path) -> None:
     assert p["name"] == "paper" and p["batch_size"] == 320 and p["learning_rate"] == 1e-4
     assert p["random_targets"] == 20 and p["max_steps"] == 2 and p["episodes"] == 1
     assert res.epochs == 1 and 0 < res.transitions <= 2      # one episode of ≤ 2 decisions
+    # the lever's frames do not move, yet the paper preset keeps t in the observation
+    from reactdsl.learn.data import read_metadata
+    from reactdsl.learn.policy import Policy
+
+    assert info["observe_time"] is True and Policy.load(res.policy).observes_time
+    assert "time" not in read_metadata(tmp_path / "run" / "data")["env"]
+
+
+def test_observe_time_on_the_command_line(tmp_path: Path) -> None:
+    from reactdsl.learn.policy import Policy
+
+    res = runner.invoke(app, ["train", LEVER, "--quick", "--episodes", "1", "--epochs", "1",
+                              "--workers", "1", "--observe-time", "always", "--no-tensorboard",
+                              "-o", str(tmp_path / "run")])
+    assert res.exit_code == 0, res.output
+    assert "t observed" in res.output and "not observed" not in res.output
+    assert Policy.load(tmp_path / "run" / "policy.zip").observes_time
+    res = runner.invoke(app, ["train", LEVER, "--observe-time", "sometimes"])
+    assert res.exit_code == 2 and "sometimes" in res.output
 
 
 def test_preset_errors_exit_2() -> None:

@@ -75,6 +75,8 @@ class WorkerSpec:
     """``ActionSet.to_json()``."""
     config: dict[str, Any]
     """``GenerationConfig.to_json()``."""
+    observe_time: bool = True
+    """Whether the observations have the time entry (``env.observation``)."""
 
 
 class EpisodeDone(NamedTuple):
@@ -97,7 +99,8 @@ class ShardWorker:
     def __init__(self, spec: WorkerSpec):
         compiled = compile_task(spec.task, spec.build_dir)
         self.config = GenerationConfig.from_json(spec.config)
-        self.env = TaskEnv(compiled, actions=ActionSet.from_json(spec.actions), starts="any")
+        self.env = TaskEnv(compiled, actions=ActionSet.from_json(spec.actions), starts="any",
+                           observe_time=spec.observe_time)
 
     def run(self, shard: int,
             on_episode: Callable[[EpisodeDone], None] | None = None) -> EpisodeArrays:

@@ -23,6 +23,7 @@ from ... import __version__
 from ...compiler import CompiledTask, compile_task
 from ...control.revision import CONTROLLER_REVISION
 from ...env import ActionSet
+from ...env.observation import observes_time
 from ..common.progress import progress_bar
 from .config import GenerationConfig
 from .executors import EpisodeDone, Event, ShardDone, WorkerSpec, run_local, run_ray
@@ -72,27 +73,32 @@ class DatasetInfo:
         return self.generated_transitions / self.wall_s if self.wall_s > 0 else 0.0
 
 
-def identity(compiled: CompiledTask, config: GenerationConfig, actions: ActionSet
-             ) -> dict[str, Any]:
+def identity(compiled: CompiledTask, config: GenerationConfig, actions: ActionSet,
+             observe_time: bool | None = None) -> dict[str, Any]:
     """What makes a data set: two runs with equal identities make the same files.
 
     ``controller`` is the controllers' revision (``control/revision.py``): the same seeds
     make other transitions when a controller's results change.
 
     The task hash leaves out the ``learning`` section; of it, the decision rate and the time
-    limit shape the episodes, so they are part of ``env`` here.
+    limit shape the episodes, so they are part of ``env`` here, and so does the observation's
+    layout where it lacks the time entry (``"time": false``; data sets made before t could be
+    left out have no such key, and all observe t, so their identity is unchanged).
     """
     # here, not at the top: ``..common`` pulls in torch, which the workers import this
     # package without
     from ..common.task_hash import task_hash
 
     learning = compiled.task.learning
+    env: dict[str, Any] = {"starts": "any", "decision_hz": learning.decision_hz,
+                           "horizon_s": learning.horizon_s}
+    if not (observes_time(compiled) if observe_time is None else observe_time):
+        env["time"] = False
     return {
         "format_version": FORMAT_VERSION,
         "controller": CONTROLLER_REVISION,
         "task": {"name": compiled.task.name, "hash": task_hash(compiled)},
-        "env": {"starts": "any", "decision_hz": learning.decision_hz,
-                "horizon_s": learning.horizon_s},
+        "env": env,
         "config": config.to_json(),
         "actions": actions.to_json(),
     }
@@ -109,13 +115,13 @@ def _check_actions(compiled: CompiledTask, actions: ActionSet) -> None:
 
 
 def _new_metadata(ident: dict[str, Any], compiled: CompiledTask, config: GenerationConfig,
-                  actions: ActionSet) -> dict[str, Any]:
+                  actions: ActionSet, observe_time: bool) -> dict[str, Any]:
     n_modes = len(compiled.graph.modes)
     return {
         "format": FORMAT,
         **ident,
         "task_path": str(Path(compiled.path).resolve()),
-        "observation_dim": 2 * compiled.world.nq + 1 + n_modes,
+        "observation_dim": 2 * compiled.world.nq + int(observe_time) + n_modes,
         "n_actions": len(actions),
         "reactdsl_version": __version__,
         "n_shards": config.n_shards,
@@ -204,7 +210,8 @@ class _Record:
 def generate(task: str | Path, out_dir: str | Path, config: GenerationConfig,
              actions: ActionSet, *, workers: int | None = None,
              executor: Executor = "local", address: str | None = None,
-             build_dir: str | Path | None = None, progress: bool = True) -> DatasetInfo:
+             build_dir: str | Path | None = None, progress: bool = True,
+             observe_time: bool | None = None) -> DatasetInfo:
     """Make (or complete) the offline data set of ``task`` in ``out_dir``.
 
     :param workers: worker processes (local) or actors (Ray); None: ``os.cpu_count()``
@@ -213,6 +220,8 @@ def generate(task: str | Path, out_dir: str | Path, config: GenerationConfig,
     :param address: a Ray cluster (``ray.init(address=…)``); None starts a local instance.
     :param build_dir: where the task is compiled (default ``build/<task>``, cached).
     :param progress: show a progress bar on stderr.
+    :param observe_time: whether the observations have the time entry (None: the task's
+        ``learning.observe_time``, ``env.observation.observes_time``).
     :raises ValueError: a bad argument, an output folder that is not a data set, or one made
         with another task hash, env timing, config or action set.
     """
@@ -225,7 +234,9 @@ def generate(task: str | Path, out_dir: str | Path, config: GenerationConfig,
     task_path = Path(task).resolve()
     compiled = compile_task(task_path, build_dir)
     _check_actions(compiled, actions)
-    ident = identity(compiled, config, actions)
+    if observe_time is None:
+        observe_time = observes_time(compiled)
+    ident = identity(compiled, config, actions, observe_time)
     out = Path(out_dir)
     prepare_dir(out)
     with locked(out):
@@ -235,14 +246,15 @@ def generate(task: str | Path, out_dir: str | Path, config: GenerationConfig,
             check_identity(existing, ident, out)
         remove_stale_temporaries(out)
         meta = existing if existing is not None else _new_metadata(ident, compiled, config,
-                                                                   actions)
+                                                                   actions, observe_time)
         entries = finished_shards(out, config, meta["shards"])
         _set_shards(meta, entries)
         write_metadata(out, meta)  # a new data set: before any shard, so shards are ours
         todo = [k for k in range(config.n_shards) if k not in entries]
         skipped = len(entries)
         spec = WorkerSpec(task=str(task_path), build_dir=str(compiled.folder.resolve()),
-                          actions=actions.to_json(), config=config.to_json())
+                          actions=actions.to_json(), config=config.to_json(),
+                          observe_time=observe_time)
         # never more workers than shards to make
         n_workers: int | None
         if not todo:

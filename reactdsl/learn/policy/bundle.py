@@ -6,7 +6,9 @@ read with ``allow_pickle=False``; nothing in it is unpickled or executed) holdin
 - ``policy.json``: ``format`` (``FORMAT``), ``task`` (name and hash, ``learn.common.task_hash``:
   the spec without ``learning:`` and the URDFs — a policy refuses a task whose hash differs),
   ``actions`` (mode labels and the random targets q'_i, rad or m), ``observation`` (the
-  normalisation), ``network`` (what rebuilds the SB3 model: ``dqn.model_state``) and
+  normalisation, and ``time``: whether the observation has the t entry, absent in files
+  written before it could be left out, which all have it: ``env.observation.time_entry``),
+  ``network`` (what rebuilds the SB3 model: ``dqn.model_state``) and
   ``training`` (data counts, epochs, seed, wall times);
 - ``arrays/policy.*.npy``: the online and target networks' weights; ``arrays/space.*.npy``: the
   observation space's bounds.
@@ -32,6 +34,7 @@ import torch
 
 from ...compiler import CompiledTask
 from ...env.actions import ActionSet
+from ...env.observation import time_entry
 from ...errors import ReactdslError
 from ..common.array_zip import ArrayZipError, read_array_zip, write_array_zip
 from ..common.task_hash import task_hash
@@ -56,6 +59,11 @@ class Policy:
     task_hash: str
     observation: dict[str, Any]
     training: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def observes_time(self) -> bool:
+        """Whether the policy's observation has the time entry (``env.observation``)."""
+        return time_entry(self.observation)
 
     def q_values(self, obs: np.ndarray) -> np.ndarray:
         """Q(s, ·) for one observation (n_actions,) or a batch (B, n_actions)."""
@@ -83,6 +91,15 @@ class Policy:
                 f"{self.task_hash[:12]}), not on {compiled.path} (hash {h[:12]}): the task "
                 f"changed since training (robots, objects, constraints, controller); "
                 f"train again with 'reactdsl train {compiled.path}'")
+
+    def check_observation(self, shape: tuple[int, ...]) -> None:
+        """Refuse an env whose observations (``shape``) the network does not take."""
+        mine = tuple(self.model.observation_space.shape)
+        if tuple(shape) != mine:
+            raise PolicyError(
+                f"this policy takes observations of shape {mine}, the env makes {tuple(shape)}"
+                f"; build the env with observe_time={self.observes_time} (the policy "
+                f"{'observes' if self.observes_time else 'does not observe'} t)")
 
     def save(self, path: str | Path) -> Path:
         meta = {"format": FORMAT, "task": {"name": self.task_name, "hash": self.task_hash},
@@ -119,6 +136,7 @@ class Policy:
                     and isinstance(observation, dict) and isinstance(training, dict)):
                 raise TypeError("task.name/task.hash must be strings, observation and "
                                 "training objects")
+            _check_observation(observation, int(model.observation_space.shape[0]))
         except ModelStateError as exc:
             raise PolicyError(f"{path}: {exc}") from None
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
@@ -131,6 +149,18 @@ class Policy:
         if compiled is not None:
             policy.check_task(compiled)
         return policy
+
+
+def _check_observation(observation: dict[str, Any], obs_dim: int) -> None:
+    """The recorded layout (q, q̇, t if ``time``, one-hot mode) has the network's input size."""
+    nq, n_modes = len(observation["lo"]), observation["n_modes"]
+    if not isinstance(n_modes, int) or isinstance(n_modes, bool):
+        raise TypeError(f"observation.n_modes must be an integer, not {n_modes!r}")
+    expected = 2 * nq + int(time_entry(observation)) + n_modes
+    if expected != obs_dim:
+        raise ValueError(f"the observation holds {expected} entries ({nq} coordinates, "
+                         f"{n_modes} modes, time {time_entry(observation)}) but the network "
+                         f"takes {obs_dim}")
 
 
 def _is_v1(path: Path) -> bool:

@@ -79,6 +79,7 @@ class Decider:
     """Chooses actions for ``env``'s current state; rollouts run in a private copy."""
 
     def __init__(self, policy: Policy, env: TaskEnv, config: RolloutConfig):
+        policy.check_observation(env.observation_space.shape)
         self.policy = policy
         self.env = env
         self.config = config
@@ -93,7 +94,8 @@ class Decider:
     def _shadow(self) -> TaskEnv:
         if self._sim_env is None:
             e = self.env
-            self._sim_env = TaskEnv(e.compiled, actions=e.actions, solver=None)
+            self._sim_env = TaskEnv(e.compiled, actions=e.actions, solver=None,
+                                    observe_time=e.obs_map.time)
         return self._sim_env
 
     def decide(self, obs: np.ndarray) -> Decision:

@@ -48,7 +48,9 @@ def test_reference_data_set(reference, tiny, lever):
     stored = ActionSet.from_json(meta["actions"])
     assert stored.modes == lever.actions.modes
     assert np.array_equal(stored.configs, lever.actions.configs)
-    assert meta["env"] == {"starts": "any", "decision_hz": 1.0, "horizon_s": 60.0}
+    # no lever frame moves: the observation has no time entry, and the identity says so
+    assert meta["env"] == {"starts": "any", "decision_hz": 1.0, "horizon_s": 60.0,
+                           "time": False}
     assert data.obs_dim == meta["observation_dim"]
     assert [e["file"] for e in meta["shards"]] == [shard_name(k) for k in range(4)]
     assert meta["wall_s"] > 0 and meta["runs"][0]["finished"]
@@ -62,6 +64,15 @@ def test_reference_data_set(reference, tiny, lever):
         assert not data.dones[ep][:-1].any()
     assert np.all(data.rewards == -1)
     assert data.actions.max() < len(lever.actions)
+
+
+def test_data_that_observe_t_keep_the_identity_they_had(tiny, lever):
+    learning = lever.compiled.task.learning.model_copy(update={"observe_time": "always"})
+    timed = replace(lever.compiled,
+                    task=lever.compiled.task.model_copy(update={"learning": learning}))
+    ident = gen_module.identity(timed, tiny, lever.actions)
+    assert ident["env"] == {"starts": "any", "decision_hz": 1.0, "horizon_s": 60.0}
+    assert gen_module.identity(lever.compiled, tiny, lever.actions) != ident
 
 
 def test_two_workers_make_the_same_bytes(reference, tiny, lever, digests, tmp_path):

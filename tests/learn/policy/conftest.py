@@ -18,6 +18,9 @@ class FixedQ(Policy):
     def q_values(self, obs: np.ndarray) -> np.ndarray:
         return self.q.copy() if np.ndim(obs) == 1 else np.tile(self.q, (len(obs), 1))
 
+    def check_observation(self, shape: tuple[int, ...]) -> None:
+        """No network: it takes observations of any shape."""
+
 
 @pytest.fixture
 def fixed_q() -> type[FixedQ]:

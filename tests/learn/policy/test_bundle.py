@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -10,10 +12,10 @@ import numpy as np
 import pytest
 
 from reactdsl.compiler import compile_task
-from reactdsl.env import ActionSet, ObservationMap
+from reactdsl.env import ActionSet, ObservationMap, TaskEnv
 from reactdsl.learn.common.task_hash import task_hash
 from reactdsl.learn.dqn.offline import OfflineConfig, make_model
-from reactdsl.learn.policy import Policy, PolicyError
+from reactdsl.learn.policy import Decider, Policy, PolicyError, RolloutConfig
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -23,14 +25,45 @@ def lever(tmp_path_factory):
     return compile_task(ROOT / "tasks" / "lever.yaml", tmp_path_factory.mktemp("bundle"))
 
 
-def _policy(compiled) -> Policy:
+def _policy(compiled, time: bool | None = None, observation: dict | None = None) -> Policy:
     acts = ActionSet.from_task(compiled, 0, 4)
-    obs = ObservationMap(compiled, 60.0)
+    obs = ObservationMap(compiled, 60.0, time)
     from gymnasium import spaces
 
     model = make_model(OfflineConfig(epochs=1, seed=3), obs.space, spaces.Discrete(len(acts)))
-    return Policy(model, acts, compiled.task.name, task_hash(compiled), obs.to_json(),
-                  {"note": "untrained"})
+    return Policy(model, acts, compiled.task.name, task_hash(compiled),
+                  obs.to_json() if observation is None else observation, {"note": "untrained"})
+
+
+def test_the_policy_brings_its_observation_to_run_and_evaluate(lever, tmp_path) -> None:
+    new = Policy.load(_policy(lever).save(tmp_path / "new.zip"), lever)
+    assert new.observes_time is False  # the lever's frames do not move
+    # a file from before t could be left out: no 'time' key, and its network takes t
+    record = ObservationMap(lever, 60.0, time=True).to_json()
+    del record["time"]
+    old = Policy.load(_policy(lever, True, record).save(tmp_path / "old.zip"), lever)
+    assert old.observes_time is True
+    Decider(old, TaskEnv(lever, actions=old.actions, observe_time=True), RolloutConfig())
+    with pytest.raises(PolicyError, match="observe_time=True"):
+        Decider(old, TaskEnv(lever, actions=old.actions), RolloutConfig())
+    cli = subprocess.run([sys.executable, "-m", "reactdsl", "run", str(lever.path), "-p",
+                          str(tmp_path / "old.zip"), "--no-rollout", "-t",
+                          str(tmp_path / "r.npz")],
+                         capture_output=True, text=True, timeout=300)
+    # exit 1: the untrained policy misses the goal; the episode ran to its end
+    assert cli.returncode in (0, 1) and "Traceback" not in cli.stderr, cli.stderr
+    assert (tmp_path / "r.npz").is_file()
+
+
+@pytest.mark.parametrize("change, match", [({"time": "yes"}, "true or false"),
+                                           ({"time": True}, "network takes"),
+                                           ({"n_modes": 2.5}, "integer")])
+def test_a_record_that_does_not_fit_the_network_is_refused(lever, tmp_path, change, match
+                                                           ) -> None:
+    record = {**ObservationMap(lever, 60.0).to_json(), **change}
+    path = _policy(lever, observation=record).save(tmp_path / "bad.zip")
+    with pytest.raises(PolicyError, match=match):
+        Policy.load(path, lever)
 
 
 def test_round_trip_keeps_weights_actions_and_metadata(lever, tmp_path) -> None:
