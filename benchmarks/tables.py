@@ -13,7 +13,9 @@ episode, the planner's success, execution time, planning time and planning + exe
 
 ``--kept-only`` builds the tables from the JSON files already under ``--out`` (the committed
 ones: ``policy-seed<s>.json`` for s < K, ``policy-seed<s>-masked.json`` with ``--action-mask
-reachable``, ``planner.json`` or ``planner-evaluation.json``)
+reachable``, ``…-untimed.json`` for policies without t in the observation (the default on
+tasks where no frame moves; the committed reports of sessions 5–9 observed t: rebuild their
+tables with ``--observe-time always``), ``planner.json`` or ``planner-evaluation.json``)
 without training, evaluating or planning anything; K is then the number of policy files
 found, which may be fewer than ``--k``.
 
@@ -57,12 +59,47 @@ def _check_recipe(where: Path, kept: dict | None, wanted: dict) -> None:
     put another recipe's policy in the table."""
     if kept is None:
         return
-    differ = sorted(k for k in wanted.keys() | kept.keys()
-                    if json.dumps(kept.get(k)) != json.dumps(wanted.get(k)))
+    # the observation is compared as what it resolves to (_check_time): 'auto' and 'always'
+    # are the same where a frame moves, and files before the setting existed lack it
+    differ = sorted(k for k in wanted.keys() | kept.keys() if k != "observe_time"
+                    and json.dumps(kept.get(k)) != json.dumps(wanted.get(k)))
     if differ:
         what = ", ".join(f"{k} {kept.get(k)!r}, asked {wanted.get(k)!r}" for k in differ)
         raise RecipeMismatch(f"{where} was made with another recipe ({what}); give the same "
                              "options as that run, or another --out / --runs")
+
+
+def _check_time(where: Path, kept: bool, timed: bool) -> None:
+    """Refuse a kept policy or report whose observation has (or lacks) t where the asked one
+    does not (``env.observation``)."""
+    if kept != timed:
+        raise RecipeMismatch(f"{where} was made {'with' if kept else 'without'} t in the "
+                             f"observation, asked {'with' if timed else 'without'}; give "
+                             f"--observe-time {'always' if kept else 'never'}, or another "
+                             "--out / --runs")
+
+
+def _adopted(run: Path, args, rollout) -> dict | None:
+    """The report ``reactdsl evaluate`` left beside the policy (``evaluation-seed<N>.json``)
+    if it is the evaluation this protocol would make: of ``run/policy.zip`` and written after
+    it, from the same starts (trials, seed), with the same roll-out and controller revision;
+    else None."""
+    from reactdsl.control.revision import CONTROLLER_REVISION
+
+    path = run / f"evaluation-seed{args.seed}{'' if args.rollout else '-greedy'}.json"
+    policy = run / "policy.zip"
+    try:
+        data = json.loads(path.read_text())
+        s = data["summary"]
+        same = (Path(s["policy"]).resolve() == policy.resolve()
+                and path.stat().st_mtime >= policy.stat().st_mtime
+                and (s["trials"], s["seed"], s["rollout"]) == (args.trials, args.seed,
+                                                               args.rollout)
+                and s.get("rollout_config") == rollout.to_json()
+                and s.get("controller_revision") == CONTROLLER_REVISION)
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return data if same else None
 
 
 def policy_runs(task: Path, args, out: Path) -> list[dict]:
@@ -70,8 +107,9 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     from dataclasses import replace
 
     from reactdsl.compiler import compile_task
+    from reactdsl.env.observation import observes_time
     from reactdsl.learn.evaluate import evaluate
-    from reactdsl.learn.policy import RolloutConfig
+    from reactdsl.learn.policy import Policy, RolloutConfig
     from reactdsl.learn.train import PRESETS, default_out_dir, train
 
     compiled = compile_task(task)
@@ -80,8 +118,12 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     masked = args.action_mask == "reachable"
     if masked:
         overrides["action_mask"] = "reachable"
-    # masked policies and their reports sit beside the unmasked ones, never in their place
-    tag = "-masked" if masked else ""
+    if args.observe_time is not None:
+        overrides["observe_time"] = args.observe_time
+    timed = observes_time(compiled, args.observe_time)
+    # masked policies and those without t in the observation, and their reports, sit beside
+    # the paper's kind, never in their place
+    tag = ("-masked" if masked else "") + ("" if timed else "-untimed")
     rollout = RolloutConfig.from_spec(compiled.task.learning, enabled=args.rollout)
     # the recipe as train() applies it (preset, the task's learning block, the overrides)
     wanted = json.loads(json.dumps(
@@ -92,6 +134,7 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
         kept = json.loads(report.read_text())["summary"] if report.is_file() else None
         if kept is not None and (kept["seed"], kept["trials"]) == (args.seed, args.trials):
             _check_recipe(report, (kept.get("train") or {}).get("preset"), wanted)
+            _check_time(report, (kept.get("train") or {}).get("observe_time", True), timed)
             say(f"{task.stem}: policy seed {s}: evaluation kept ({report})")
             summaries.append(kept)
             continue
@@ -104,24 +147,33 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
         train_json = run / "train.json"
         if (run / "policy.zip").is_file() and train_json.is_file():
             _check_recipe(run, json.loads(train_json.read_text()).get("preset"), wanted)
+            # the policy file says what it observes (older train.json files do not)
+            _check_time(run, Policy.load(run / "policy.zip").observes_time, timed)
             say(f"{task.stem}: policy seed {s}: trained policy kept ({run})")
         else:
             say(f"{task.stem}: policy seed {s}: training ({args.preset}) -> {run}")
             train(task, out_dir=run, seed=s, preset=PRESETS[args.preset], overrides=overrides,
                   workers=args.workers, progress=not args.quiet, say=say)
         trained = json.loads(train_json.read_text())
-        say(f"{task.stem}: policy seed {s}: evaluating {args.trials} starts "
-            f"(rollout {'on' if args.rollout else 'off'})")
-        ev = evaluate(task, run / "policy.zip", trials=args.trials, seed=args.seed,
-                      rollout=rollout,
-                      workers=args.workers, progress=not args.quiet)
-        data = ev.to_json()
+        data = _adopted(run, args, rollout)
+        if data is not None:
+            say(f"{task.stem}: policy seed {s}: evaluation by 'reactdsl evaluate' adopted "
+                f"({run})")
+        else:
+            say(f"{task.stem}: policy seed {s}: evaluating {args.trials} starts "
+                f"(rollout {'on' if args.rollout else 'off'})")
+            data = evaluate(task, run / "policy.zip", trials=args.trials, seed=args.seed,
+                            rollout=rollout, workers=args.workers,
+                            progress=not args.quiet).to_json()
         data["summary"]["train"] = {k: trained[k] for k in
                                     ("transitions", "episodes", "data_s", "train_s", "epochs")}
         data["summary"]["train"]["preset"] = trained.get("preset")
         data["summary"]["train"]["action_mask"] = args.action_mask
+        # files from before t could be left out have no such key and all observed t
+        data["summary"]["train"]["observe_time"] = timed
         _write(report, data)
-        say(f"{task.stem}: policy seed {s}: success {100 * ev.success_rate:.0f} %")
+        say(f"{task.stem}: policy seed {s}: success "
+            f"{100 * data['summary']['success_rate']:.0f} %")
         summaries.append(data["summary"])
     return summaries
 
@@ -190,7 +242,8 @@ def _preset_name(summary: dict, default: str) -> str:
         for key in ("episodes", "epochs"):
             if preset.get(key) is not None and preset.get(key) != getattr(named, key):
                 name += f", {preset[key]} {key}"
-    return name + (", masked" if train.get("action_mask") == "reachable" else "")
+    return name + (", masked" if train.get("action_mask") == "reachable" else "") + \
+        ("" if train.get("observe_time", True) else ", t not observed")
 
 
 def table(rows: dict[str, dict]) -> str:
@@ -246,6 +299,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--action-mask", default="none", choices=MASKS,
                    help="learning.action_mask of the policies (reachable: policy-seed<s>-"
                    "masked.json and run folders ending in -masked)")
+    p.add_argument("--observe-time", choices=("auto", "always", "never"),
+                   help="learning.observe_time of the policies (without t: policy-seed<s>"
+                   "[-masked]-untimed.json and run folders ending in -untimed) [default: the "
+                   "task's]")
     p.add_argument("--rollout", action=argparse.BooleanOptionalAction, default=True)
     p.add_argument("--planner", action=argparse.BooleanOptionalAction, default=True)
     p.add_argument("--planner-budget-s", type=float, default=60.0)

@@ -29,10 +29,14 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
     assert tables.main(argv) == 0
     first = capsys.readouterr()
     assert "Table I" in first.out and "Table II" in first.out
-    assert "| lever (K = 1, quick, 2 episodes, 1 epochs) |" in first.out
+    # no lever frame moves: by default t is not in the observation (env/observation.py)
+    head = "| lever (K = 1, quick, 2 episodes, 1 epochs, t not observed) |"
+    assert head in first.out
     res = json.loads((tmp_path / "out" / "tables.json").read_text())["lever"]
     assert res["k"] == 1 and len(res["policies"]) == 1
-    pol = json.loads((tmp_path / "out" / "lever" / "policy-seed0.json").read_text())
+    report = tmp_path / "out" / "lever" / "policy-seed0-untimed.json"
+    pol = json.loads(report.read_text())
+    assert pol["summary"]["train"]["observe_time"] is False
     assert pol["summary"]["trials"] == 1 and pol["summary"]["train"]["episodes"] == 2
     plan = json.loads((tmp_path / "out" / "lever" / "planner.json").read_text())
     assert plan["summary"]["trials"] == 1 and len(plan["trials"]) == 1
@@ -44,12 +48,12 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
     second = capsys.readouterr()
     assert time.perf_counter() - t0 < 20
     assert "evaluation kept" in second.err and "1 trials kept" in second.err
-    assert json.loads((tmp_path / "out" / "lever" / "policy-seed0.json").read_text()) == pol
+    assert json.loads(report.read_text()) == pol
     # --kept-only builds the same tables from the files alone; a seed with no file is left out
     assert tables.main([*argv, "--kept-only", "--k", "2"]) == 0
     third = capsys.readouterr()
     assert "policy seed 1: no evaluation" in third.err and "planner: kept" in third.err
-    assert "| lever (K = 1, quick, 2 episodes, 1 epochs) |" in third.out
+    assert head in third.out
     assert json.loads((tmp_path / "out" / "tables.json").read_text())["lever"]["success"] == \
         res["success"]
     empty = tmp_path / "empty"
@@ -75,11 +79,58 @@ def test_masked_policies_get_their_own_reports_and_column_head(tmp_path: Path, c
             "--action-mask", "reachable", "--out", str(tmp_path / "out"),
             "--runs", str(tmp_path / "runs")]
     assert tables.main(argv) == 0
-    assert "| lever (K = 1, quick, 2 episodes, 1 epochs, masked) |" in capsys.readouterr().out
-    assert (tmp_path / "runs" / "lever" / "policy-seed0-quick-masked" / "policy.zip").is_file()
-    pol = json.loads((tmp_path / "out" / "lever" / "policy-seed0-masked.json").read_text())
+    assert "| lever (K = 1, quick, 2 episodes, 1 epochs, masked, t not observed) |" in \
+        capsys.readouterr().out
+    runs = tmp_path / "runs" / "lever"
+    assert (runs / "policy-seed0-quick-masked-untimed" / "policy.zip").is_file()
+    out = tmp_path / "out" / "lever"
+    pol = json.loads((out / "policy-seed0-masked-untimed.json").read_text())
     assert pol["summary"]["train"]["action_mask"] == "reachable"
-    assert not (tmp_path / "out" / "lever" / "policy-seed0.json").exists()
+    assert not (out / "policy-seed0.json").exists()
+    # the paper's observation (t in it) gets the names reports had before t could be left out
+    assert tables.main([*argv, "--observe-time", "always"]) == 0
+    assert "| lever (K = 1, quick, 2 episodes, 1 epochs, masked) |" in capsys.readouterr().out
+    assert (runs / "policy-seed0-quick-masked" / "policy.zip").is_file()
+    timed = json.loads((out / "policy-seed0-masked.json").read_text())
+    assert timed["summary"]["train"]["observe_time"] is True
+    # a report under the timed name whose policy did not observe t is refused, not tabled
+    (out / "policy-seed0-masked.json").write_text(json.dumps(pol))
+    with pytest.raises(SystemExit) as exc:
+        tables.main([*argv, "--observe-time", "always", "--kept-only"])
+    assert exc.value.code == 2
+    assert "made without t in the observation, asked with" in capsys.readouterr().err
+
+
+def test_an_evaluation_made_by_hand_is_adopted(tmp_path: Path, capsys) -> None:
+    from typer.testing import CliRunner
+
+    from reactdsl.cli import app
+
+    tables = _tables()
+    argv = ["lever", "--k", "1", "--trials", "1", "--episodes", "2", "--epochs", "1",
+            "--max-steps", "3", "--no-rollout", "--no-planner", "--workers", "1", "--quiet",
+            "--seed", "4", "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
+    assert tables.main(argv) == 0
+    report = tmp_path / "out" / "lever" / "policy-seed0-untimed.json"
+    made = json.loads(report.read_text())
+    report.unlink()
+    run = tmp_path / "runs" / "lever" / "policy-seed0-quick-untimed"
+    res = CliRunner().invoke(app, ["evaluate", str(ROOT / "tasks" / "lever.yaml"), "-p",
+                                   str(run / "policy.zip"), "--trials", "1", "--seed", "4",
+                                   "--no-rollout", "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    capsys.readouterr()
+    assert tables.main(argv) == 0
+    assert "evaluation by 'reactdsl evaluate' adopted" in capsys.readouterr().err
+    again = json.loads(report.read_text())
+    assert again["trials"] == made["trials"] and again["summary"]["train"] == \
+        made["summary"]["train"]
+    # another number of starts is not this protocol's evaluation: made again
+    hand = run / "evaluation-seed4-greedy.json"
+    hand.write_text(hand.read_text().replace('"trials": 1,', '"trials": 2,'))
+    report.unlink()
+    assert tables.main(argv) == 0
+    assert "evaluating 1 starts" in capsys.readouterr().err
 
 
 def test_the_table_names_the_planners_starts_where_they_differ() -> None:
