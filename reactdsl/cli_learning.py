@@ -333,7 +333,9 @@ def evaluate(
     obstacle_placement: Annotated[ObstaclePlacement, typer.Option(
         help="obstacle: clear-path refuses a sphere that blocks the only path a 1-DOF object "
         "(and the gripper holding it) must sweep to the goal, which no controller could "
-        "pass; ahead is the earlier rule (anywhere ahead of the gripper).")] = (
+        "pass, or that a moving frame (conveyor, turntable) would carry an object into, one "
+        "resting on it or one held that may be put on it; ahead is the earlier rule "
+        "(anywhere ahead of the gripper).")] = (
         ObstaclePlacement.clear_path),
     html_failures: Annotated[Path | None, typer.Option(
         "--html-failures", help="Write a 3D replay page (HTML) of every failed trial into "

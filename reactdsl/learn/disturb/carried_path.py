@@ -15,6 +15,19 @@ rule refuses it. ``CarriedPaths.blocked`` samples t' ∈ [t, T] (T: the end of t
 every ``COARSE_S`` and refines each interval until no carried point moves more than
 ``STEP_M`` between samples (bounded by the body origin's displacement plus the rotation
 angle times the body's radius about its origin), so a sphere cannot hide between samples.
+
+A *held* object that has a placement on a moving surface S may be put down there at any
+t_p ∈ [t, T], anywhere in the placement's region, and is then carried until T. Its origin
+then lies in the region (x, y in S, an absent bound free) lifted to the offset's height, in
+S(t') for some t' ∈ [t, T], give or take the offset's horizontal length |o_xy| (the offset
+turns with the yaw). ``CarriedPaths.placeable`` refuses a sphere whose centre c comes within
+
+    r_sphere + clearance + r_object + |o_xy| + STEP_M / 2
+
+of that set, with c written in S(t') (c_S = R_S(t')ᵀ (c − p_S(t'))) and t' sampled so that
+c_S moves at most ``STEP_M`` between samples. On ``tasks/delta.yaml`` session 9 measured the
+case this covers: a sphere appeared over the belt while box1 was held, box1 was placed
+upstream of it, and the belt carried it in (34.7 mm penetration, seed 1, trial 13).
 """
 
 from __future__ import annotations
@@ -51,6 +64,55 @@ class CarriedPaths:
         self._rest = {name: {p: pl.surface for p, pl in o.placements.items()
                              if pl.surface in self._fns}
                       for name, o in objects.items()}
+        self._moving_placements = {name: [pl for pl in o.placements.values()
+                                          if pl.surface in self._fns]
+                                   for name, o in objects.items()}
+        owner = w.geometry_owner
+        self._object_radius: dict[str, float] = {}
+        for b in self.bodies:
+            obj = owner.get(b.name)
+            if obj in objects and b.moving_frame is None:
+                r = float(np.linalg.norm(b.placement.translation)) + _radius(b)
+                self._object_radius[obj] = max(self._object_radius.get(obj, 0.0), r)
+
+    def placeable(self, env: TaskEnv, sphere_radius: float, centre: np.ndarray,
+                  clearance: float, until: float) -> str | None:
+        """The name of a held object that, put down on a moving surface now or before
+        ``until`` (s), could be carried closer than ``clearance`` (m) to the sphere at
+        ``centre`` (module docstring), or None."""
+        s = env.state
+        mode = env.compiled.graph.modes[s.mode]
+        c = np.asarray(centre, dtype=float)
+        for obj in mode.held():
+            for pl in self._moving_placements.get(obj, []):
+                off = np.asarray(pl.offset.xyz, dtype=float)
+                reach = (sphere_radius + clearance + self._object_radius.get(obj, 0.0)
+                         + float(np.linalg.norm(off[:2])) + 0.5 * STEP_M)
+                lo = np.array([b[0] if b else -np.inf for b in (pl.region.x, pl.region.y)]
+                              + [off[2]])
+                hi = np.array([b[1] if b else np.inf for b in (pl.region.x, pl.region.y)]
+                              + [off[2]])
+                cs = self._in_frame(pl.surface, c, s.t, until)
+                if np.min(np.linalg.norm(cs - np.clip(cs, lo, hi), axis=1)) < reach:
+                    return obj
+        return None
+
+    def _in_frame(self, frame: str, c: np.ndarray, t0: float, until: float) -> np.ndarray:
+        """c written in ``frame`` at times t' ∈ [t0, until], sampled so that it moves at most
+        ``STEP_M`` between samples (N×3, m)."""
+        coarse = np.linspace(t0, until, max(2, math.ceil((until - t0) / COARSE_S) + 1))
+        ps, rs = self._poses(frame, coarse)
+        cs = np.einsum("nji,nj->ni", rs, c - ps)
+        move = np.linalg.norm(np.diff(cs, axis=0), axis=1)
+        ts = [coarse[:1]]
+        for k, mv in enumerate(move):
+            n = max(1, math.ceil(mv / STEP_M))
+            ts.append(np.linspace(coarse[k], coarse[k + 1], n + 1)[1:])
+        fine = np.concatenate(ts)
+        if len(fine) > MAX_SAMPLES:
+            fine = np.linspace(t0, until, MAX_SAMPLES)
+        ps, rs = self._poses(frame, fine)
+        return np.einsum("nji,nj->ni", rs, c - ps)
 
     def carried(self, env: TaskEnv) -> list[tuple[Body, str]]:
         """(body, moving frame) of every body a moving frame carries in the current mode."""

@@ -35,7 +35,9 @@ leave on a 1-DOF object's future path. The rule also refuses a sphere on a carri
 (``carried_path``): where a moving frame (a conveyor, a turntable) takes an object resting on
 it, or an obstacle fixed to it, before the episode's horizon; no controller moves the belt,
 and on ``tasks/delta.yaml`` boxes on the belt were carried through such spheres (3 of 40
-episodes, 1.9–30.6 mm deep, session 8).
+episodes, 1.9–30.6 mm deep, session 8). It refuses too a sphere where a *held* object could
+be carried to once put down on a moving frame (``CarriedPaths.placeable``: the placement's
+region swept by the frame until the horizon), recorded as "placement on a moving frame".
 """
 
 from __future__ import annotations
@@ -152,6 +154,9 @@ class AppearingObstacle:
                 if obj is None:
                     obj = self._carried.blocked(env, sphere, c, margin, env.horizon)
                     why = "carried path"
+                if obj is None:
+                    obj = self._carried.placeable(env, self.radius, c, margin, env.horizon)
+                    why = "placement on a moving frame"
                 if obj is not None:
                     self.rejected.append({"t": env.state.t, "xyz": [float(x) for x in c],
                                           "object": obj, "path": why})

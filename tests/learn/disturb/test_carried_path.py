@@ -75,3 +75,26 @@ def test_the_belt_carries_a_placed_box_forwards_only(delta) -> None:
     assert paths.blocked(env, sphere, ahead, 0.01, env.state.t + 4.0) is None
     hit = paths.blocked(env, sphere, behind, 0.01, env.state.t + 10.0)
     assert hit is None or env.compiled.world.geometry_owner[hit] != "box1"
+
+
+def test_a_held_box_may_be_put_on_the_belt_anywhere_so_the_belt_strip_is_refused(delta
+                                                                                ) -> None:
+    env, paths = delta
+    held = next(m.index for m in env.compiled.graph.modes if m.held() == ["box1"])
+    env.reset(options={"state": env.sampler.sample(np.random.default_rng([0, 2]), held)})
+    t, until = env.state.t, env.horizon
+    belt, _ = env.compiled.world.frames.pose_at("belt", t)
+    top = belt[2] + 0.03                                  # a placed box's centre height
+    for x in (-0.4, 0.0, 0.5, 1.5):                       # the region leaves x free
+        over = np.array([x, belt[1] + 0.05, top + 0.05])
+        assert paths.placeable(env, R, over, 0.01, until) == "box1"
+    assert paths.placeable(env, R, np.array([0.0, belt[1], top + 0.3]), 0.01, until) is None
+    aside = np.array([0.0, belt[1] + 0.25, top])          # beyond the region's |y| ≤ 6 cm
+    assert paths.placeable(env, R, aside, 0.01, until) is None
+    # box1 may also go back on its turntable: the region's circle about the carrier's axis
+    c1, r1 = env.compiled.world.frames.pose_at("carrier1", t + 7.0)
+    on_ring = c1 + r1 @ np.array([0.055, 0.0, 0.03 + 0.06])
+    assert paths.placeable(env, R, on_ring, 0.01, until) == "box1"
+    # nothing held: nothing to put down
+    env.reset(options={"state": env.sampler.sample(np.random.default_rng([0, 0]))})
+    assert paths.placeable(env, R, np.array([0.0, belt[1], top]), 0.01, until) is None
