@@ -13,9 +13,9 @@ episode, the planner's success, execution time, planning time and planning + exe
 
 ``--kept-only`` builds the tables from the JSON files already under ``--out`` (the committed
 ones: ``policy-seed<s>.json`` for s < K, ``policy-seed<s>-masked.json`` with ``--action-mask
-reachable``, ``…-untimed.json`` for policies without t in the observation (the default on
-tasks where no frame moves; the committed reports of sessions 5–9 observed t: rebuild their
-tables with ``--observe-time always``), ``planner.json`` or ``planner-evaluation.json``)
+reachable``, ``…-untimed.json`` for policies without t in the observation (``--observe-time
+auto`` or ``never``; by default t is observed, as in the paper), ``planner.json`` or
+``planner-evaluation.json``)
 without training, evaluating or planning anything; K is then the number of policy files
 found, which may be fewer than ``--k``.
 
@@ -198,6 +198,10 @@ def planner_run(task: Path, args, out: Path) -> dict:
             done = [PlannerTrial(**t) for t in old["trials"]][:n]
     if len(done) >= n:
         say(f"{task.stem}: planner: {len(done)} trials kept ({path})")
+        kept_summary = old.get("summary") or {}
+        if kept_summary.get("trials") == n:
+            # as it was: its wall time is the run's, not this check's
+            return kept_summary
     else:
         say(f"{task.stem}: planner: trials {len(done)}..{n - 1} "
             f"(budget {args.planner_budget_s:g} s)")

@@ -145,8 +145,8 @@ def train(
         "switch, those to its neighbours and the random targets; 'none' every action (the "
         "paper). A masked run's default folder ends in -masked.")] = None,
     observe_time: Annotated[ObserveTimeChoice | None, typer.Option(
-        help="Override learning.observe_time: 'auto' puts t in the observation only when a "
-        "frame moves, 'always' on every task (the paper), 'never' nowhere.")] = None,
+        help="Override learning.observe_time: 'always' puts t in the observation on every task "
+        "(the paper, the default), 'auto' only when a frame moves, 'never' nowhere.")] = None,
     tensorboard: Annotated[bool | None, typer.Option(
         "--tensorboard/--no-tensorboard", help="TensorBoard event files in logs/ [default: "
         "when tensorboard is installed].")] = None,

@@ -8,14 +8,15 @@ u = π; unbounded prismatic: l = −1 m, u = 1 m), velocity bounds v and the hor
 Every entry is about in [−1, 1] for valid states; the vector is clipped to ±``BOUND`` so that it
 always lies in the observation space (a far-off unbounded coordinate saturates).
 
-The time entry is left out (``time=False``) where nothing in the world depends on t: then the
-dynamics, the constraints and the reward are the same at every t, and the entry only lets the
-network key on how long an episode has run. That is harmful, not neutral: offline episodes
-start at t = 0 and last ``max_steps`` decisions, so an evaluation past that time feeds the
-network inputs it never saw (measured on pr2 seed 1 at revision 3: 30 of 31 failures held the
-door past t = 30 s, where "open the door", forced, switched in 4 s but ranked 9th–10th; with
-only t set back to 5–15 s it ranked first in 3 of 4). ``learning.observe_time`` chooses:
-``auto`` observes t exactly when the task has a moving frame (``world.moving_frames``).
+The time entry can be left out (``time=False``) where nothing in the world depends on t: then
+the dynamics, the constraints and the reward are the same at every t, and the entry only lets
+the network key on how long an episode has run (offline episodes start at t = 0 and last
+``max_steps`` decisions, so an evaluation past that time shows the network times it never
+saw). ``learning.observe_time`` chooses: ``always`` (the default, the paper's), ``auto`` (t
+exactly when the task has a moving frame, ``world.moving_frames``) or ``never``. Measured on
+pr2 (docs/results.md, sessions 10–11): the same data without t gave 42 % against 69 % with
+it (seed 1), and K = 3 policies without t 80 / 42 / 67 %, no better than with t; the failures
+still hold a handle and stay.
 """
 
 from __future__ import annotations

@@ -46,11 +46,11 @@ class LearningSpec(Strict):
                     "mode σ only k_σ, switches to σ's neighbours and the random targets "
                     "(env/action_mask.py).")
     observe_time: Literal["auto", "always", "never"] = Field(
-        default="auto",
-        description="Whether the observation has the time entry 2 t / T − 1: 'auto': only "
-                    "when a frame moves (elsewhere nothing depends on t, and the entry only "
-                    "tells the network how long the episode has run, past the data's "
-                    "max_steps a time it never saw); 'always': the paper's observation.")
+        default="always",
+        description="Whether the observation has the time entry 2 t / T − 1: 'always': the "
+                    "paper's observation (the default); 'auto': only when a frame moves "
+                    "(elsewhere nothing depends on t); 'never': nowhere. Leaving t out did "
+                    "not help where measured (pr2, docs/results.md).")
     seed: int = Field(default=0, ge=0)
 
     @model_validator(mode="after")

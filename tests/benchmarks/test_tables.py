@@ -29,14 +29,14 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
     assert tables.main(argv) == 0
     first = capsys.readouterr()
     assert "Table I" in first.out and "Table II" in first.out
-    # no lever frame moves: by default t is not in the observation (env/observation.py)
-    head = "| lever (K = 1, quick, 2 episodes, 1 epochs, t not observed) |"
+    # the paper's observation, t in it, by default (env/observation.py)
+    head = "| lever (K = 1, quick, 2 episodes, 1 epochs) |"
     assert head in first.out
     res = json.loads((tmp_path / "out" / "tables.json").read_text())["lever"]
     assert res["k"] == 1 and len(res["policies"]) == 1
-    report = tmp_path / "out" / "lever" / "policy-seed0-untimed.json"
+    report = tmp_path / "out" / "lever" / "policy-seed0.json"
     pol = json.loads(report.read_text())
-    assert pol["summary"]["train"]["observe_time"] is False
+    assert pol["summary"]["train"]["observe_time"] is True
     assert pol["summary"]["trials"] == 1 and pol["summary"]["train"]["episodes"] == 2
     plan = json.loads((tmp_path / "out" / "lever" / "planner.json").read_text())
     assert plan["summary"]["trials"] == 1 and len(plan["trials"]) == 1
@@ -49,6 +49,8 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
     assert time.perf_counter() - t0 < 20
     assert "evaluation kept" in second.err and "1 trials kept" in second.err
     assert json.loads(report.read_text()) == pol
+    # a kept planner run is left as it was (its wall time is the run's, not this check's)
+    assert json.loads((tmp_path / "out" / "lever" / "planner.json").read_text()) == plan
     # --kept-only builds the same tables from the files alone; a seed with no file is left out
     assert tables.main([*argv, "--kept-only", "--k", "2"]) == 0
     third = capsys.readouterr()
@@ -79,24 +81,25 @@ def test_masked_policies_get_their_own_reports_and_column_head(tmp_path: Path, c
             "--action-mask", "reachable", "--out", str(tmp_path / "out"),
             "--runs", str(tmp_path / "runs")]
     assert tables.main(argv) == 0
+    assert "| lever (K = 1, quick, 2 episodes, 1 epochs, masked) |" in capsys.readouterr().out
+    runs = tmp_path / "runs" / "lever"
+    assert (runs / "policy-seed0-quick-masked" / "policy.zip").is_file()
+    out = tmp_path / "out" / "lever"
+    timed = json.loads((out / "policy-seed0-masked.json").read_text())
+    assert timed["summary"]["train"]["action_mask"] == "reachable"
+    assert timed["summary"]["train"]["observe_time"] is True
+    assert not (out / "policy-seed0.json").exists()
+    # without t (no lever frame moves: 'auto' leaves it out): reports and runs of their own
+    assert tables.main([*argv, "--observe-time", "auto"]) == 0
     assert "| lever (K = 1, quick, 2 episodes, 1 epochs, masked, t not observed) |" in \
         capsys.readouterr().out
-    runs = tmp_path / "runs" / "lever"
     assert (runs / "policy-seed0-quick-masked-untimed" / "policy.zip").is_file()
-    out = tmp_path / "out" / "lever"
     pol = json.loads((out / "policy-seed0-masked-untimed.json").read_text())
-    assert pol["summary"]["train"]["action_mask"] == "reachable"
-    assert not (out / "policy-seed0.json").exists()
-    # the paper's observation (t in it) gets the names reports had before t could be left out
-    assert tables.main([*argv, "--observe-time", "always"]) == 0
-    assert "| lever (K = 1, quick, 2 episodes, 1 epochs, masked) |" in capsys.readouterr().out
-    assert (runs / "policy-seed0-quick-masked" / "policy.zip").is_file()
-    timed = json.loads((out / "policy-seed0-masked.json").read_text())
-    assert timed["summary"]["train"]["observe_time"] is True
+    assert pol["summary"]["train"]["observe_time"] is False
     # a report under the timed name whose policy did not observe t is refused, not tabled
     (out / "policy-seed0-masked.json").write_text(json.dumps(pol))
     with pytest.raises(SystemExit) as exc:
-        tables.main([*argv, "--observe-time", "always", "--kept-only"])
+        tables.main([*argv, "--kept-only"])
     assert exc.value.code == 2
     assert "made without t in the observation, asked with" in capsys.readouterr().err
 
@@ -111,10 +114,10 @@ def test_an_evaluation_made_by_hand_is_adopted(tmp_path: Path, capsys) -> None:
             "--max-steps", "3", "--no-rollout", "--no-planner", "--workers", "1", "--quiet",
             "--seed", "4", "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
     assert tables.main(argv) == 0
-    report = tmp_path / "out" / "lever" / "policy-seed0-untimed.json"
+    report = tmp_path / "out" / "lever" / "policy-seed0.json"
     made = json.loads(report.read_text())
     report.unlink()
-    run = tmp_path / "runs" / "lever" / "policy-seed0-quick-untimed"
+    run = tmp_path / "runs" / "lever" / "policy-seed0-quick"
     res = CliRunner().invoke(app, ["evaluate", str(ROOT / "tasks" / "lever.yaml"), "-p",
                                    str(run / "policy.zip"), "--trials", "1", "--seed", "4",
                                    "--no-rollout", "--workers", "1"])

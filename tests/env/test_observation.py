@@ -23,9 +23,10 @@ def _state(compiled, t: float) -> State:
     return State(q=np.zeros(nq), qd=np.zeros(nq), t=t, mode=compiled.graph.start)
 
 
-def test_a_task_without_moving_frames_has_no_time_entry(lever) -> None:
-    assert not observes_time(lever)
-    obs = ObservationMap(lever, 60.0)
+def test_auto_leaves_the_time_out_of_a_task_without_moving_frames(lever) -> None:
+    assert observes_time(lever)  # the default is the paper's observation, with t
+    assert not observes_time(lever, "auto")
+    obs = ObservationMap(lever, 60.0, time=False)
     n, m = lever.world.nq, len(lever.graph.modes)
     assert obs.dim == 2 * n + m and obs.to_json()["time"] is False
     early, late = obs(_state(lever, 1.0)), obs(_state(lever, 500.0))
@@ -51,9 +52,9 @@ def test_auto_observes_time_once_a_frame_moves(tmp_path) -> None:
     task.write_text(text + SPINNER)
     compiled = compile_task(task, tmp_path / "build")
     assert compiled.world.frames.moving() == ["spinner"]
-    assert observes_time(compiled)
-    assert ObservationMap(compiled, 60.0).dim == 2 * compiled.world.nq + 1 + \
-        len(compiled.graph.modes)
+    assert observes_time(compiled, "auto")
+    obs = ObservationMap(compiled, 60.0, time=observes_time(compiled, "auto"))
+    assert obs.dim == 2 * compiled.world.nq + 1 + len(compiled.graph.modes)
     assert not observes_time(compiled, "never")
 
 

@@ -32,14 +32,14 @@ def test_spaces_follow_the_task(lever) -> None:
     env = TaskEnv(lever)
     n_modes = len(lever.graph.modes)
     assert env.action_space.n == n_modes + lever.task.controller.random_targets
-    # no frame of the lever moves: no time entry (env/observation.py)
-    assert env.observation_space.shape == (2 * lever.world.nq + n_modes,)
-    assert TaskEnv(lever, observe_time=True).observation_space.shape == \
-        (2 * lever.world.nq + 1 + n_modes,)
+    # the paper's observation has t; left out on request (env/observation.py)
+    assert env.observation_space.shape == (2 * lever.world.nq + 1 + n_modes,)
+    assert TaskEnv(lever, observe_time=False).observation_space.shape == \
+        (2 * lever.world.nq + n_modes,)
 
 
 def test_reset_is_deterministic_and_in_the_start_mode(lever) -> None:
-    env = TaskEnv(lever)
+    env = TaskEnv(lever, observe_time=False)
     a, _ = env.reset(seed=5)
     b, _ = env.reset(seed=5)
     c, _ = env.reset(seed=6)
@@ -48,7 +48,7 @@ def test_reset_is_deterministic_and_in_the_start_mode(lever) -> None:
     assert env.state.mode == lever.graph.start
     n = lever.world.nq
     assert a[2 * n + lever.graph.start] == 1.0
-    timed = TaskEnv(lever, observe_time=True)
+    timed = TaskEnv(lever)
     t, _ = timed.reset(seed=5)
     np.testing.assert_array_equal(np.delete(t, 2 * n), a)
     assert t[2 * n] == -1.0  # t = 0

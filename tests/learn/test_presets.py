@@ -71,11 +71,11 @@ def test_observe_time_on_the_command_line(tmp_path: Path) -> None:
     from reactdsl.learn.policy import Policy
 
     res = runner.invoke(app, ["train", LEVER, "--quick", "--episodes", "1", "--epochs", "1",
-                              "--workers", "1", "--observe-time", "always", "--no-tensorboard",
+                              "--workers", "1", "--observe-time", "auto", "--no-tensorboard",
                               "-o", str(tmp_path / "run")])
     assert res.exit_code == 0, res.output
-    assert "t observed" in res.output and "not observed" not in res.output
-    assert Policy.load(tmp_path / "run" / "policy.zip").observes_time
+    assert "t not observed" in res.output  # no lever frame moves
+    assert not Policy.load(tmp_path / "run" / "policy.zip").observes_time
     res = runner.invoke(app, ["train", LEVER, "--observe-time", "sometimes"])
     assert res.exit_code == 2 and "sometimes" in res.output
 

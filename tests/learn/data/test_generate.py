@@ -48,9 +48,8 @@ def test_reference_data_set(reference, tiny, lever):
     stored = ActionSet.from_json(meta["actions"])
     assert stored.modes == lever.actions.modes
     assert np.array_equal(stored.configs, lever.actions.configs)
-    # no lever frame moves: the observation has no time entry, and the identity says so
-    assert meta["env"] == {"starts": "any", "decision_hz": 1.0, "horizon_s": 60.0,
-                           "time": False}
+    # the paper's observation (t in it): the identity data sets have had from the start
+    assert meta["env"] == {"starts": "any", "decision_hz": 1.0, "horizon_s": 60.0}
     assert data.obs_dim == meta["observation_dim"]
     assert [e["file"] for e in meta["shards"]] == [shard_name(k) for k in range(4)]
     assert meta["wall_s"] > 0 and meta["runs"][0]["finished"]
@@ -66,12 +65,14 @@ def test_reference_data_set(reference, tiny, lever):
     assert data.actions.max() < len(lever.actions)
 
 
-def test_data_that_observe_t_keep_the_identity_they_had(tiny, lever):
-    learning = lever.compiled.task.learning.model_copy(update={"observe_time": "always"})
-    timed = replace(lever.compiled,
-                    task=lever.compiled.task.model_copy(update={"learning": learning}))
-    ident = gen_module.identity(timed, tiny, lever.actions)
-    assert ident["env"] == {"starts": "any", "decision_hz": 1.0, "horizon_s": 60.0}
+def test_data_without_t_have_their_own_identity(tiny, lever):
+    # no lever frame moves: 'auto' leaves t out, and the identity says so
+    learning = lever.compiled.task.learning.model_copy(update={"observe_time": "auto"})
+    untimed = replace(lever.compiled,
+                      task=lever.compiled.task.model_copy(update={"learning": learning}))
+    ident = gen_module.identity(untimed, tiny, lever.actions)
+    assert ident["env"] == {"starts": "any", "decision_hz": 1.0, "horizon_s": 60.0,
+                            "time": False}
     assert gen_module.identity(lever.compiled, tiny, lever.actions) != ident
 
 

@@ -36,16 +36,19 @@ def _policy(compiled, time: bool | None = None, observation: dict | None = None)
 
 
 def test_the_policy_brings_its_observation_to_run_and_evaluate(lever, tmp_path) -> None:
-    new = Policy.load(_policy(lever).save(tmp_path / "new.zip"), lever)
-    assert new.observes_time is False  # the lever's frames do not move
+    assert Policy.load(_policy(lever).save(tmp_path / "default.zip"), lever).observes_time
+    new = Policy.load(_policy(lever, False).save(tmp_path / "new.zip"), lever)
+    assert new.observes_time is False  # the file records that t is left out
     # a file from before t could be left out: no 'time' key, and its network takes t
     record = ObservationMap(lever, 60.0, time=True).to_json()
     del record["time"]
     old = Policy.load(_policy(lever, True, record).save(tmp_path / "old.zip"), lever)
     assert old.observes_time is True
-    Decider(old, TaskEnv(lever, actions=old.actions, observe_time=True), RolloutConfig())
+    Decider(old, TaskEnv(lever, actions=old.actions), RolloutConfig())  # the default: t
     with pytest.raises(PolicyError, match="observe_time=True"):
-        Decider(old, TaskEnv(lever, actions=old.actions), RolloutConfig())
+        Decider(old, TaskEnv(lever, actions=old.actions, observe_time=False), RolloutConfig())
+    with pytest.raises(PolicyError, match="observe_time=False"):
+        Decider(new, TaskEnv(lever, actions=new.actions), RolloutConfig())
     cli = subprocess.run([sys.executable, "-m", "reactdsl", "run", str(lever.path), "-p",
                           str(tmp_path / "old.zip"), "--no-rollout", "-t",
                           str(tmp_path / "r.npz")],
@@ -56,7 +59,7 @@ def test_the_policy_brings_its_observation_to_run_and_evaluate(lever, tmp_path) 
 
 
 @pytest.mark.parametrize("change, match", [({"time": "yes"}, "true or false"),
-                                           ({"time": True}, "network takes"),
+                                           ({"time": False}, "network takes"),
                                            ({"n_modes": 2.5}, "integer")])
 def test_a_record_that_does_not_fit_the_network_is_refused(lever, tmp_path, change, match
                                                            ) -> None:
