@@ -17,11 +17,14 @@ reported and skipped). From that state, for the tracked mode σ:
   (``learning.rollout`` as recorded in the report), with the roll-out scores G(a).
 
 This tells a controller that does not switch from there (forced, no switch) from a ranking
-or a roll-out that does not try it (forced, it switches). Prints JSON (and writes it with
+or a roll-out that does not try it (forced, it switches). With ``--detours R1,R2,..``, a
+candidate that does not switch is tried again after a detour: each random-target controller
+for R decisions, then the candidate for up to ``--decisions``; the detours after which it
+switches are listed (random target, R, decisions to the switch). Prints JSON (and writes it with
 ``--out``)::
 
     python benchmarks/stuck_probe.py tasks/pr2.yaml RUN/evaluation-seed0.json \
-        [--policy RUN/policy.zip] [--last 10] [--decisions 10] [--out probe.json]
+        [--policy RUN/policy.zip] [--last 10] [--decisions 10] [--detours 1,3] [--out F]
 """
 
 from __future__ import annotations
@@ -51,8 +54,37 @@ def rank(q: np.ndarray, action: int) -> int | None:
     return int(np.sum(q > q[action])) + 1
 
 
+def forced(env, state, action: int, decisions: int, mode: int) -> int | None:
+    """Decisions until ``action``, run from ``state``, leaves ``mode`` (None: not within
+    ``decisions``)."""
+    env.reset(options={"state": state})
+    for n in range(decisions):
+        env.step(action)
+        if int(env.state.mode) != mode:
+            return n + 1
+    return None
+
+
+def detours(env, state, action: int, decisions: int, mode: int,
+            lengths: tuple[int, ...]) -> list[dict]:
+    """The random-target detours (target held for R decisions, still in ``mode``) after
+    which ``action`` switches within ``decisions``."""
+    found = []
+    for j in range(env.actions.n_modes, len(env.actions)):
+        for r in lengths:
+            env.reset(options={"state": state})
+            for _ in range(r):
+                env.step(j)
+            if int(env.state.mode) != mode:
+                continue
+            n = forced(env, env.clone_state(), action, decisions, mode)
+            if n is not None:
+                found.append({"target": j - env.actions.n_modes, "for": r, "switched_in": n})
+    return found
+
+
 def probe_trial(env, decider_greedy, decider_rollout, graph, dist, trial: dict, i: int,
-                seed: int, last: int, decisions: int) -> dict:
+                seed: int, last: int, decisions: int, lengths: tuple[int, ...] = ()) -> dict:
     actions = trial["actions"]
     k = max(0, len(actions) - last)
     start = env.sampler.sample(np.random.default_rng([seed, i]))
@@ -76,27 +108,27 @@ def probe_trial(env, decider_greedy, decider_rollout, graph, dist, trial: dict, 
            "q_top": [round(float(v), 3) for v in np.sort(q[np.isfinite(q)])[::-1][:3]],
            "candidates": []}
     for c in (n for n in graph.neighbours(mode) if dist.get(n, 1 << 30) < dist.get(mode, 0)):
-        env.reset(options={"state": state})
-        switched = None
-        for n in range(decisions):
-            env.step(c)
-            if int(env.state.mode) != mode:
-                switched = n + 1
-                break
-        out["candidates"].append({"action": int(c), "rank": rank(q, c),
-                                  "switched_in": switched,
-                                  "to": graph.modes[int(env.state.mode)].label
-                                  if switched else None})
+        switched = forced(env, state, c, decisions, mode)
+        row = {"action": int(c), "rank": rank(q, c), "switched_in": switched,
+               "to": graph.modes[int(env.state.mode)].label if switched else None}
+        if switched is None and lengths:
+            row["detours"] = detours(env, state, c, decisions, mode, lengths)
+        out["candidates"].append(row)
     return out
 
 
 def summarise(rows: list[dict]) -> dict:
     """Counts per (stuck mode, candidate): ranked first, and switched when forced."""
     table: Counter = Counter()
+    detoured = Counter()
     for r in rows:
         for c in r.get("candidates", []):
             table[(r["mode_index"], c["action"], c["rank"] == 1, c["switched_in"] is not None)] += 1
+            if "detours" in c:
+                detoured[bool(c["detours"])] += 1
     return {"probed": sum("candidates" in r for r in rows),
+            "stalled_candidates_tried_with_detours": sum(detoured.values()),
+            "switched_after_a_detour": detoured[True],
             "diverged": sum(r.get("replay") == "diverged" for r in rows),
             "rollout_chose_stay": sum(r.get("rollout_choice") == r.get("mode_index")
                                       for r in rows),
@@ -113,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--last", type=int, default=10, help="decisions before the end that the "
                    "probe starts at")
     p.add_argument("--decisions", type=int, default=10, help="how long a candidate is forced")
+    p.add_argument("--detours", default="", help="comma-separated decisions R: retry a "
+                   "candidate that does not switch after each random target held for R "
+                   "decisions [default: none]")
     p.add_argument("--out", type=Path)
     args = p.parse_args(argv)
 
@@ -120,6 +155,14 @@ def main(argv: list[str] | None = None) -> int:
     from reactdsl.env.task_env import TaskEnv
     from reactdsl.learn.policy import Decider, Policy, PolicyError, RolloutConfig
 
+    try:
+        lengths = tuple(int(r) for r in args.detours.split(",") if r.strip())
+        if any(r < 1 for r in lengths):
+            raise ValueError
+    except ValueError:
+        print(f"error: --detours: expected decisions ≥ 1 separated by commas, not "
+              f"{args.detours!r} (e.g. --detours 1,3)", file=sys.stderr)
+        return 2
     try:
         report = json.loads(args.evaluation.read_text())
         summary, trials = report["summary"], report["trials"]
@@ -141,10 +184,11 @@ def main(argv: list[str] | None = None) -> int:
         avoid_repeats=cfg.get("avoid_repeats")))
     graph, dist = compiled.graph, goal_distance(compiled.graph)
     rows = [probe_trial(env, greedy, rollout, graph, dist, t, i, seed, args.last,
-                        args.decisions)
+                        args.decisions, lengths)
             for i, t in enumerate(trials) if not t["success"]]
     result = {"task": str(args.task), "evaluation": str(args.evaluation), "last": args.last,
-              "decisions": args.decisions, "summary": summarise(rows), "trials": rows}
+              "decisions": args.decisions, "detours": list(lengths),
+              "summary": summarise(rows), "trials": rows}
     text = json.dumps(result, indent=1)
     if args.out:
         tmp = args.out.with_suffix(args.out.suffix + ".tmp")

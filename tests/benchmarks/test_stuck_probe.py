@@ -33,7 +33,7 @@ def test_failures_are_replayed_ranked_and_forced(tmp_path: Path, capsys) -> None
     capsys.readouterr()
     out = tmp_path / "probe.json"
     assert probe.main([str(LEVER), str(report), "--last", "5", "--decisions", "3",
-                       "--out", str(out)]) == 0
+                       "--detours", "1", "--out", str(out)]) == 0
     res = json.loads(out.read_text())
     assert json.loads(capsys.readouterr().out) == res
     s = res["summary"]
@@ -55,6 +55,12 @@ def test_failures_are_replayed_ranked_and_forced(tmp_path: Path, capsys) -> None
             assert c["rank"] is None or c["rank"] >= 1
             assert (c["switched_in"] is None) == (c["to"] is None)
             assert c["switched_in"] is None or 1 <= c["switched_in"] <= 3
+            # a candidate that does not switch is retried after each random target
+            assert ("detours" in c) == (c["switched_in"] is None)
+            for d in c.get("detours", []):
+                assert d["for"] == 1 and 1 <= d["switched_in"] <= 3 and d["target"] >= 0
+    assert s["stalled_candidates_tried_with_detours"] == sum(
+        "detours" in c for r in res["trials"] for c in r["candidates"])
 
 
 def test_a_file_that_is_not_a_report_exits_2(tmp_path: Path, capsys) -> None:
@@ -63,3 +69,5 @@ def test_a_file_that_is_not_a_report_exits_2(tmp_path: Path, capsys) -> None:
     bad.write_text('{"summary": {}}')
     assert probe.main([str(LEVER), str(bad)]) == 2
     assert "not an evaluation report" in capsys.readouterr().err
+    assert probe.main([str(LEVER), str(bad), "--detours", "0"]) == 2
+    assert "--detours" in capsys.readouterr().err
