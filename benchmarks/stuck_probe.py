@@ -38,15 +38,6 @@ from pathlib import Path
 import numpy as np
 
 
-def goal_distance(graph) -> dict[int, int]:
-    """Transitions from each mode to the nearest goal mode."""
-    best: dict[int, int] = {}
-    for g in graph.goal:
-        for m, d in graph.distances_from(g).items():
-            best[m] = min(d, best.get(m, d))
-    return best
-
-
 def rank(q: np.ndarray, action: int) -> int | None:
     """1-based rank of ``action`` in Q (None where the mask forbids it)."""
     if not np.isfinite(q[action]):
@@ -83,8 +74,11 @@ def detours(env, state, action: int, decisions: int, mode: int,
     return found
 
 
-def probe_trial(env, decider_greedy, decider_rollout, graph, dist, trial: dict, i: int,
-                seed: int, last: int, decisions: int, lengths: tuple[int, ...] = ()) -> dict:
+def probe_trial(env, policy, decider, graph, dist, trial: dict, i: int, seed: int,
+                last: int, decisions: int, lengths: tuple[int, ...] = ()) -> dict:
+    """One failed trial: replayed, checked, then its candidates ranked and forced. ``dist``:
+    mode switches to the nearest goal mode (``plan.goal_distances``); ``decider``: the
+    evaluation's roll-out."""
     actions = trial["actions"]
     k = max(0, len(actions) - last)
     start = env.sampler.sample(np.random.default_rng([seed, i]))
@@ -98,8 +92,8 @@ def probe_trial(env, decider_greedy, decider_rollout, graph, dist, trial: dict, 
         return {"trial": i, "replay": "diverged", "modes": trail}
     state = env.clone_state()
     mode = int(state.mode)
-    q = np.asarray(decider_greedy.policy.masked_q(obs), dtype=float)
-    rolled = decider_rollout.decide(obs)
+    q = np.asarray(policy.masked_q(obs), dtype=float)
+    rolled = decider.decide(obs)
     out = {"trial": i, "t_s": float(state.t), "mode": graph.modes[mode].label,
            "mode_index": mode,
            "stay_rank": rank(q, mode), "greedy": int(np.argmax(q)),
@@ -107,7 +101,8 @@ def probe_trial(env, decider_greedy, decider_rollout, graph, dist, trial: dict, 
            "rollout_scores": {str(a): round(g, 3) for a, g in rolled.scores.items()},
            "q_top": [round(float(v), 3) for v in np.sort(q[np.isfinite(q)])[::-1][:3]],
            "candidates": []}
-    for c in (n for n in graph.neighbours(mode) if dist.get(n, 1 << 30) < dist.get(mode, 0)):
+    closer = [n for n in graph.neighbours(mode) if n in dist and dist[n] < dist.get(mode, 0)]
+    for c in closer:
         switched = forced(env, state, c, decisions, mode)
         row = {"action": int(c), "rank": rank(q, c), "switched_in": switched,
                "to": graph.modes[int(env.state.mode)].label if switched else None}
@@ -154,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     from reactdsl.compiler import compile_task
     from reactdsl.env.task_env import TaskEnv
     from reactdsl.learn.policy import Decider, Policy, PolicyError, RolloutConfig
+    from reactdsl.plan import goal_distances
 
     try:
         lengths = tuple(int(r) for r in args.detours.split(",") if r.strip())
@@ -178,12 +174,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: policy: {e}", file=sys.stderr)
         return 2
     env = TaskEnv(compiled, actions=pol.actions, observe_time=pol.observes_time)
-    greedy = Decider(pol, env, RolloutConfig(enabled=False))
     rollout = Decider(pol, env, RolloutConfig.from_spec(
         compiled.task.learning, actions=cfg.get("actions"), steps=cfg.get("steps"),
         avoid_repeats=cfg.get("avoid_repeats")))
-    graph, dist = compiled.graph, goal_distance(compiled.graph)
-    rows = [probe_trial(env, greedy, rollout, graph, dist, t, i, seed, args.last,
+    graph, dist = compiled.graph, goal_distances(compiled)
+    rows = [probe_trial(env, pol, rollout, graph, dist, t, i, seed, args.last,
                         args.decisions, lengths)
             for i, t in enumerate(trials) if not t["success"]]
     result = {"task": str(args.task), "evaluation": str(args.evaluation), "last": args.last,

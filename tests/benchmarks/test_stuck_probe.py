@@ -39,9 +39,10 @@ def test_failures_are_replayed_ranked_and_forced(tmp_path: Path, capsys) -> None
     s = res["summary"]
     assert s["probed"] == len(failed) and s["diverged"] == 0
     from reactdsl.compiler import compile_task
+    from reactdsl.plan import goal_distances
 
-    graph = compile_task(LEVER, tmp_path / "build").graph
-    dist = probe.goal_distance(graph)
+    compiled = compile_task(LEVER, tmp_path / "build")
+    graph, dist = compiled.graph, goal_distances(compiled)
     assert sorted(dist.values()) == [0, 1, 2]  # closed - grasped - open, a chain
     for row in res["trials"]:
         rec = trials[row["trial"]]

@@ -100,18 +100,10 @@ class CarriedPaths:
     def _in_frame(self, frame: str, c: np.ndarray, t0: float, until: float) -> np.ndarray:
         """c written in ``frame`` at times t' ∈ [t0, until], sampled so that it moves at most
         ``STEP_M`` between samples (N×3, m)."""
-        coarse = np.linspace(t0, until, max(2, math.ceil((until - t0) / COARSE_S) + 1))
+        coarse = _coarse(t0, until)
         ps, rs = self._poses(frame, coarse)
-        cs = np.einsum("nji,nj->ni", rs, c - ps)
-        move = np.linalg.norm(np.diff(cs, axis=0), axis=1)
-        ts = [coarse[:1]]
-        for k, mv in enumerate(move):
-            n = max(1, math.ceil(mv / STEP_M))
-            ts.append(np.linspace(coarse[k], coarse[k + 1], n + 1)[1:])
-        fine = np.concatenate(ts)
-        if len(fine) > MAX_SAMPLES:
-            fine = np.linspace(t0, until, MAX_SAMPLES)
-        ps, rs = self._poses(frame, fine)
+        move = np.linalg.norm(np.diff(np.einsum("nji,nj->ni", rs, c - ps), axis=0), axis=1)
+        ps, rs = self._poses(frame, _refined(coarse, move))
         return np.einsum("nji,nj->ni", rs, c - ps)
 
     def carried(self, env: TaskEnv) -> list[tuple[Body, str]]:
@@ -172,7 +164,7 @@ class CarriedPaths:
     def _times(self, frame: str, rel: list, t0: float, until: float) -> np.ndarray:
         """Samples of [t0, until]: coarse, each interval split so that no carried point moves
         more than ``STEP_M`` within it."""
-        coarse = np.linspace(t0, until, max(2, math.ceil((until - t0) / COARSE_S) + 1))
+        coarse = _coarse(t0, until)
         ps, rs = self._poses(frame, coarse)
         move = np.zeros(len(coarse) - 1)
         # the frame's rotation between samples; the same for every body it carries
@@ -182,12 +174,23 @@ class CarriedPaths:
             origins = ps + rs @ pr
             move = np.maximum(move, np.linalg.norm(np.diff(origins, axis=0), axis=1)
                               + turn * radius)
-        out = [coarse[:1]]
-        for k, mv in enumerate(move):
-            n = max(1, math.ceil(mv / STEP_M))
-            out.append(np.linspace(coarse[k], coarse[k + 1], n + 1)[1:])
-        ts = np.concatenate(out)
-        return ts if len(ts) <= MAX_SAMPLES else np.linspace(t0, until, MAX_SAMPLES)
+        return _refined(coarse, move)
+
+
+def _coarse(t0: float, until: float) -> np.ndarray:
+    """[t0, until] every ``COARSE_S`` at most (both ends included), s."""
+    return np.linspace(t0, until, max(2, math.ceil((until - t0) / COARSE_S) + 1))
+
+
+def _refined(coarse: np.ndarray, move: np.ndarray) -> np.ndarray:
+    """``coarse`` with interval k split into ⌈move[k] / STEP_M⌉ equal parts (``move``: how far
+    a point goes over each interval, m); beyond ``MAX_SAMPLES`` uniform over the span."""
+    out = [coarse[:1]]
+    for k, mv in enumerate(move):
+        n = max(1, math.ceil(mv / STEP_M))
+        out.append(np.linspace(coarse[k], coarse[k + 1], n + 1)[1:])
+    ts = np.concatenate(out)
+    return ts if len(ts) <= MAX_SAMPLES else np.linspace(coarse[0], coarse[-1], MAX_SAMPLES)
 
 
 def _radius(b: Body) -> float:
