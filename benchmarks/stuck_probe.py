@@ -176,7 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     env = TaskEnv(compiled, actions=pol.actions, observe_time=pol.observes_time)
     rollout = Decider(pol, env, RolloutConfig.from_spec(
         compiled.task.learning, actions=cfg.get("actions"), steps=cfg.get("steps"),
-        avoid_repeats=cfg.get("avoid_repeats")))
+        avoid_repeats=cfg.get("avoid_repeats"), standstill=cfg.get("standstill", 0.0),
+        detours=tuple(cfg.get("detours", ()))))
     graph, dist = compiled.graph, goal_distances(compiled)
     rows = [probe_trial(env, pol, rollout, graph, dist, t, i, seed, args.last,
                         args.decisions, lengths)

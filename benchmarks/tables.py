@@ -79,6 +79,22 @@ def _check_time(where: Path, kept: bool, timed: bool) -> None:
                              "--out / --runs")
 
 
+def _rollout_tag(rollout) -> str:
+    """'-standstill' and '-detours1-3' for the roll-out's options beyond the paper's."""
+    if not rollout.enabled:
+        return ""
+    return (("-standstill" if rollout.standstill > 0 else "")
+            + (f"-detours{'-'.join(map(str, rollout.detours))}" if rollout.detours else ""))
+
+
+def _check_rollout(where: Path, kept: dict | None, wanted: dict) -> None:
+    """Refuse a kept report whose roll-out differs from the one asked for (reports from
+    before the roll-out was recorded are taken as they are)."""
+    if kept is not None and kept != wanted:
+        raise RecipeMismatch(f"{where} was evaluated with another roll-out ({kept}, asked "
+                             f"{wanted}); give the same roll-out options, or another --out")
+
+
 def _adopted(run: Path, args, rollout) -> dict | None:
     """The report ``reactdsl evaluate`` left beside the policy (``evaluation-seed<N>.json``)
     if it is the evaluation this protocol would make: of ``run/policy.zip`` and written after
@@ -124,17 +140,21 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     # masked policies and those without t in the observation, and their reports, sit beside
     # the paper's kind, never in their place
     tag = ("-masked" if masked else "") + ("" if timed else "-untimed")
-    rollout = RolloutConfig.from_spec(compiled.task.learning, enabled=args.rollout)
+    rollout = RolloutConfig.from_spec(compiled.task.learning, enabled=args.rollout,
+                                      standstill=args.standstill, detours=args.detours)
+    # a roll-out beyond the paper's gets reports of its own (the policies are the same)
+    rtag = _rollout_tag(rollout)
     # the recipe as train() applies it (preset, the task's learning block, the overrides)
     wanted = json.loads(json.dumps(
         replace(PRESETS[args.preset].for_task(compiled.task), **overrides).to_json()))
     summaries = []
     for s in range(args.k):
-        report = out / f"policy-seed{s}{tag}.json"
+        report = out / f"policy-seed{s}{tag}{rtag}.json"
         kept = json.loads(report.read_text())["summary"] if report.is_file() else None
         if kept is not None and (kept["seed"], kept["trials"]) == (args.seed, args.trials):
             _check_recipe(report, (kept.get("train") or {}).get("preset"), wanted)
             _check_time(report, (kept.get("train") or {}).get("observe_time", True), timed)
+            _check_rollout(report, kept.get("rollout_config"), rollout.to_json())
             say(f"{task.stem}: policy seed {s}: evaluation kept ({report})")
             summaries.append(kept)
             continue
@@ -246,8 +266,11 @@ def _preset_name(summary: dict, default: str) -> str:
         for key in ("episodes", "epochs"):
             if preset.get(key) is not None and preset.get(key) != getattr(named, key):
                 name += f", {preset[key]} {key}"
+    roll = summary.get("rollout_config") or {}
     return name + (", masked" if train.get("action_mask") == "reachable" else "") + \
-        ("" if train.get("observe_time", True) else ", t not observed")
+        ("" if train.get("observe_time", True) else ", t not observed") + \
+        (f", standstill {roll['standstill']:g}" if roll.get("standstill") else "") + \
+        (f", detours {','.join(map(str, roll['detours']))}" if roll.get("detours") else "")
 
 
 def table(rows: dict[str, dict]) -> str:
@@ -285,6 +308,15 @@ def table(rows: dict[str, dict]) -> str:
     return "".join(out)
 
 
+def _detour_list(text: str) -> tuple[int, ...]:
+    from reactdsl.learn.policy import parse_detours
+
+    try:
+        return parse_detours(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 def main(argv: list[str] | None = None) -> int:
     from reactdsl.env.action_mask import MASKS
     from reactdsl.learn.train import PRESETS
@@ -308,6 +340,11 @@ def main(argv: list[str] | None = None) -> int:
                    "[-masked]-untimed.json and run folders ending in -untimed) [default: the "
                    "task's]")
     p.add_argument("--rollout", action=argparse.BooleanOptionalAction, default=True)
+    p.add_argument("--standstill", type=float, help="learning.rollout.standstill of the "
+                   "evaluations (reports policy-seed<s>…-standstill.json) [default: the "
+                   "task's]")
+    p.add_argument("--detours", type=_detour_list, help="learning.rollout.detours, e.g. 1,3 "
+                   "(reports …-detours1-3.json); 'none': off [default: the task's]")
     p.add_argument("--planner", action=argparse.BooleanOptionalAction, default=True)
     p.add_argument("--planner-budget-s", type=float, default=60.0)
     p.add_argument("--planner-nodes", type=int, help="node budget of each plan")

@@ -111,6 +111,28 @@ RolloutActionsOpt = Annotated[int | None, typer.Option(
 RolloutStepsOpt = Annotated[int | None, typer.Option(
     "--rollout-steps", min=1, help="Roll each out for this many decisions (n) instead of the "
     "task's learning.rollout.steps.")]
+StandstillOpt = Annotated[float | None, typer.Option(
+    "--standstill", min=0.0, max=1.0, help="Value a roll-out that ends where it began (same "
+    "mode, the observation unchanged within this, t aside; no moving frame) by the best "
+    "roll-out that moves, not by Q; 0 turns it off [default: the task's "
+    "learning.rollout.standstill].", show_default=False)]
+DetoursOpt = Annotated[str | None, typer.Option(
+    "--detours", help="Comma-separated decisions R: where the best switch does not leave "
+    "the mode in its roll-out, also roll out each random target for R decisions, then the "
+    "switch; 'none' turns them off [default: the task's learning.rollout.detours].",
+    show_default=False)]
+
+
+def _detours(text: str | None) -> tuple[int, ...] | None:
+    """``--detours``: None (the task's) or ``parse_detours``."""
+    if text is None:
+        return None
+    from .learn.policy import parse_detours
+
+    try:
+        return parse_detours(text)
+    except ValueError as e:
+        raise typer.BadParameter(str(e), param_hint="'--detours'") from None
 
 
 @app.command()
@@ -194,6 +216,8 @@ def run(
     rollout_actions: RolloutActionsOpt = None,
     rollout_steps: RolloutStepsOpt = None,
     avoid_repeats: RepeatsOpt = None,
+    standstill: StandstillOpt = None,
+    detours: DetoursOpt = None,
     trajectory: Annotated[Path | None, typer.Option(
         "--trajectory", "-t", help="Write the trajectory (t, q, qd, mode per control step) "
         "as .npz [default: <policy folder>/run-seed<N>.npz].")] = None,
@@ -232,7 +256,8 @@ def run(
             env.sampler.sample(np.random.default_rng([seed, 0]))
         decider = Decider(pol, env, RolloutConfig.from_spec(
             compiled.task.learning, enabled=rollout, actions=rollout_actions,
-            steps=rollout_steps, avoid_repeats=avoid_repeats))
+            steps=rollout_steps, avoid_repeats=avoid_repeats, standstill=standstill,
+            detours=_detours(detours)))
         with err.status("running the episode", spinner="dots"):
             res = run_episode(env, decider, start=state, record=True,
                               probes=[Measure(series=True)])
@@ -315,6 +340,8 @@ def evaluate(
     rollout_actions: RolloutActionsOpt = None,
     rollout_steps: RolloutStepsOpt = None,
     avoid_repeats: RepeatsOpt = None,
+    standstill: StandstillOpt = None,
+    detours: DetoursOpt = None,
     workers: Annotated[int | None, typer.Option(help="Worker processes [default: all "
                                                 "cores].")] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="JSON report "
@@ -360,7 +387,8 @@ def evaluate(
         compiled = compile_task(file)
         cfg = RolloutConfig.from_spec(compiled.task.learning, enabled=rollout,
                                       actions=rollout_actions, steps=rollout_steps,
-                                      avoid_repeats=avoid_repeats)
+                                      avoid_repeats=avoid_repeats, standstill=standstill,
+                                      detours=_detours(detours))
     if disturb:
         _evaluate_disturbed(file, compiled, policy, trials, seed, rollout, cfg, workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,

@@ -100,6 +100,17 @@ def test_evaluate_takes_the_rollout_size_from_the_command_line(trained: Path,
     res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
                               "--rollout-steps", "0"])
     assert res.exit_code == 2
+    res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
+                              "--trials", "1", "--workers", "1", "--rollout-actions", "2",
+                              "--standstill", "1e-3", "--detours", "1,3", "-o", str(report)])
+    assert res.exit_code == 0, res.output
+    assert "standstill 0.001, detours 1,3" in res.output
+    s = json.loads(report.read_text())["summary"]
+    assert (s["rollout_config"]["standstill"], s["rollout_config"]["detours"]) == (1e-3, [1, 3])
+    for bad in ("1,x", "0", ""):
+        res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
+                                  "--detours", bad])
+        assert res.exit_code == 2 and "expected decisions >= 1" in res.output, res.output
 
 
 def test_bad_policy_file_is_exit_2(tmp_path: Path) -> None:

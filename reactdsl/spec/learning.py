@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
@@ -18,6 +18,15 @@ class Rollout(Strict):
     avoid_repeats: bool = Field(
         default=False, description="Leave out the actions already taken in the episode from "
         "a matching earlier state (breaks cycles of controllers taking turns).")
+    standstill: float = Field(
+        default=0.0, ge=0.0, le=1.0, description="A roll-out whose end state is its start "
+        "again (same mode, every observed entry but t within this, in the observation's "
+        "normalised units; no moving frame) is valued by the best roll-out that moves, not "
+        "by Q there (0: off; 1e-3 is a tight bound).")
+    detours: list[Annotated[int, Field(ge=1)]] = Field(
+        default_factory=list, max_length=4, description="Where the switch Q ranks first "
+        "does not leave the mode in its roll-out, also roll out each random target for R "
+        "decisions, then that switch, for each R listed (empty: no detours).")
 
 
 class Network(Strict):

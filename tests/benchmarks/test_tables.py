@@ -147,3 +147,28 @@ def test_the_table_names_the_planners_starts_where_they_differ() -> None:
                         "b": {**row, "planner": {**planner, "trials": 100}}})
     assert "| constraint planner | 20.0 % (10 starts) | 20.0 % |" in out
     assert "| planner planning (CPU s) | 4.50 | 4.50 |" in out
+
+
+def test_a_roll_out_beyond_the_papers_gets_reports_of_its_own(tmp_path: Path, capsys) -> None:
+    tables = _tables()
+    argv = ["lever", "--k", "1", "--trials", "1", "--episodes", "2", "--epochs", "1",
+            "--max-steps", "3", "--no-planner", "--workers", "1", "--quiet",
+            "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
+    assert tables.main([*argv, "--standstill", "1e-3", "--detours", "1"]) == 0
+    assert "| lever (K = 1, quick, 2 episodes, 1 epochs, standstill 0.001, detours 1) |" in \
+        capsys.readouterr().out
+    out = tmp_path / "out" / "lever"
+    report = out / "policy-seed0-standstill-detours1.json"
+    cfg = json.loads(report.read_text())["summary"]["rollout_config"]
+    assert (cfg["standstill"], cfg["detours"]) == (1e-3, [1])
+    assert not (out / "policy-seed0.json").exists()
+    # under the paper's roll-out's name it is refused, not tabled as the paper's
+    (out / "policy-seed0.json").write_text(report.read_text())
+    with pytest.raises(SystemExit) as exc:
+        tables.main([*argv, "--kept-only"])
+    assert exc.value.code == 2
+    assert "evaluated with another roll-out" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        tables.main([*argv, "--detours", "0"])
+    assert exc.value.code == 2
+    assert "expected decisions >= 1" in capsys.readouterr().err

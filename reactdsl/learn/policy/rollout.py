@@ -16,6 +16,24 @@ its target (grasping the lever takes ~2 s), and the greedy continuation is exact
 in the paper's failure mode (two controllers whose Q-values are both over-estimated, taking
 turns). The simulation is the same deterministic controller and integrator the real step uses.
 
+Standstills (``learning.rollout.standstill``, a tolerance; 0 = off): a candidate whose
+roll-out ends where it began (``plans``: same mode, the observation unchanged but for t, no
+moving frame) is bootstrapped with the best G of the candidates that move,
+
+    G(a) = Σ_{i<n} γ^i r_i + γ^n max_{b moves} G(b)   <   max_{b moves} G(b),
+
+since from s_n = s the decider would face the same choice again; with Q(s_n) instead, staying
+put borrows the value Q promises for leaving, which is how pr2's policies held a handle to
+the time limit (docs/results.md, sessions 10–12). Where every top-k candidate stands still,
+the next actions in Q order are rolled out until one moves.
+
+Detours (``learning.rollout.detours``, decision counts R; empty = off): where the switch Q
+ranks first (the best mode action other than the tracked mode's own) does not leave the mode
+in its roll-out, each allowed random target j is also tried as the plan "j for R decisions,
+then that switch for ``steps``", scored like a roll-out (bootstrapped after R + steps
+decisions) under j, which is what is taken if it wins. A mode-switch controller stuck in a
+local minimum (a finger against the cabinet) often switches after one such detour.
+
 Repeats (``learning.rollout.avoid_repeats``, off by default; greedy decisions too): the
 actions already taken in this episode from a matching earlier state (``revisits``) are left
 out of the candidates, unless that leaves none.
@@ -23,7 +41,7 @@ out of the candidates, unless that leaves none.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -31,6 +49,7 @@ import numpy as np
 from ...env.task_env import TaskEnv
 from ...sim.state import State
 from .bundle import Policy
+from .plans import Outcome, Plan, PlanRunner
 from .revisits import Revisits
 
 if TYPE_CHECKING:
@@ -44,26 +63,59 @@ class RolloutConfig:
     steps: int = 4
     gamma: float = 0.95
     avoid_repeats: bool = False
+    standstill: float = 0.0
+    """Bound on the observed entries' change that makes a roll-out a standstill (0: off)."""
+    detours: tuple[int, ...] = ()
+    """Decisions R of a random-target detour before the best switch (empty: none)."""
 
     @classmethod
     def from_spec(cls, learning: LearningSpec, *, enabled: bool = True,
                   actions: int | None = None, steps: int | None = None,
-                  avoid_repeats: bool | None = None) -> RolloutConfig:
-        """The task's ``learning.rollout`` and γ; ``enabled=False`` turns it off; ``actions``,
-        ``steps``, ``avoid_repeats``: override the task's (None: the task's)."""
+                  avoid_repeats: bool | None = None, standstill: float | None = None,
+                  detours: tuple[int, ...] | None = None) -> RolloutConfig:
+        """The task's ``learning.rollout`` and γ; ``enabled=False`` turns it off; the other
+        keywords override the task's (None: the task's)."""
         r = learning.rollout
         return cls(enabled and r.enabled, r.actions if actions is None else actions,
                    r.steps if steps is None else steps, learning.gamma,
-                   r.avoid_repeats if avoid_repeats is None else avoid_repeats)
+                   r.avoid_repeats if avoid_repeats is None else avoid_repeats,
+                   r.standstill if standstill is None else float(standstill),
+                   tuple(r.detours if detours is None else detours))
 
     def describe(self) -> str:
-        """'on (top 4 x 4 decisions)' or 'off', and ', avoiding repeats'."""
-        out = f"on (top {self.actions} x {self.steps} decisions)" if self.enabled else "off"
-        return out + (", avoiding repeats" if self.avoid_repeats else "")
+        """'on (top 4 x 4 decisions)' or 'off', and what else is on."""
+        if not self.enabled:
+            return "off" + (", avoiding repeats" if self.avoid_repeats else "")
+        extra = [f"standstill {self.standstill:g}"] if self.standstill > 0 else []
+        extra += [f"detours {','.join(map(str, self.detours))}"] if self.detours else []
+        extra += ["avoiding repeats"] if self.avoid_repeats else []
+        return f"on (top {self.actions} x {self.steps} decisions)" + "".join(
+            ", " + e for e in extra)
 
     def to_json(self) -> dict:
-        return {"enabled": self.enabled, "actions": self.actions, "steps": self.steps,
-                "avoid_repeats": self.avoid_repeats}
+        out = {"enabled": self.enabled, "actions": self.actions, "steps": self.steps,
+               "avoid_repeats": self.avoid_repeats}
+        # keys only where set: reports written before they existed still match their config
+        if self.standstill > 0:
+            out["standstill"] = self.standstill
+        if self.detours:
+            out["detours"] = list(self.detours)
+        return out
+
+
+def parse_detours(text: str) -> tuple[int, ...]:
+    """Detour lengths from the command line: '1,3' as (1, 3), 'none' as (); ValueError
+    with the reason otherwise."""
+    if text.strip().lower() == "none":
+        return ()
+    try:
+        out = tuple(int(r) for r in text.split(","))
+    except ValueError:
+        out = (0,)
+    if any(r < 1 for r in out):
+        raise ValueError(f"expected decisions >= 1 separated by commas (e.g. 1,3) or 'none', "
+                         f"not {text!r}")
+    return out
 
 
 @dataclass
@@ -72,7 +124,9 @@ class Decision:
     q_values: np.ndarray
     """Q(s, ·); −inf at the actions the policy's mask forbids."""
     scores: dict[int, float]
-    """G(a) of each rolled-out action (empty without rollout)."""
+    """G(a) of each rolled-out action, the best plan starting with a (empty without rollout)."""
+    plan: Plan = field(default=())
+    """The plan that won the roll-out (empty without rollout)."""
 
 
 class Decider:
@@ -83,20 +137,13 @@ class Decider:
         self.policy = policy
         self.env = env
         self.config = config
-        self._sim_env: TaskEnv | None = None
+        self.runner = PlanRunner(env, config.gamma, config.standstill)
         self.revisits = Revisits(env.compiled) if config.avoid_repeats else None
 
     def reset(self) -> None:
         """A new episode begins (forgets the states of the last one)."""
         if self.revisits is not None:
             self.revisits.clear()
-
-    def _shadow(self) -> TaskEnv:
-        if self._sim_env is None:
-            e = self.env
-            self._sim_env = TaskEnv(e.compiled, actions=e.actions, solver=None,
-                                    observe_time=e.obs_map.time)
-        return self._sim_env
 
     def decide(self, obs: np.ndarray) -> Decision:
         d = self._decide(obs)
@@ -116,22 +163,58 @@ class Decider:
         if not self.config.enabled or self.config.actions <= 1:
             return Decision(int(order[0]), q, {})
         start = self.env.clone_state()
-        top = order[: self.config.actions]
-        scores = {int(a): self.score(start, int(a)) for a in top}
-        # max keeps the first of equal scores, and the dict is in Q order
-        return Decision(max(scores, key=scores.__getitem__), q, scores)
+        order = [int(a) for a in order]
+        n = self.config.steps
+        runs: dict[Plan, Outcome] = {((a, n),): self.runner.run(start, ((a, n),))
+                                     for a in order[: self.config.actions]}
+        for a in order[self.config.actions:]:  # until one moves (only with standstills)
+            if any(not o.still for o in runs.values()):
+                break
+            runs[((a, n),)] = self.runner.run(start, ((a, n),))
+        runs |= self._detours(start, order, runs)
+        scores = self._scores(runs)
+        # max keeps the first of equal scores, and the dict is in Q order, detours after
+        best = max(scores, key=scores.__getitem__)
+        per_action: dict[int, float] = {}
+        for plan, g in scores.items():
+            a = plan[0][0]
+            per_action[a] = max(per_action.get(a, -np.inf), g)
+        return Decision(best[0][0], q, per_action, best)
+
+    def _detours(self, start: State, order: list[int], runs: dict[Plan, Outcome]
+                 ) -> dict[Plan, Outcome]:
+        """The detour plans, where the best-ranked switch does not leave the mode."""
+        if not self.config.detours:
+            return {}
+        n_modes, mode, n = self.env.actions.n_modes, int(start.mode), self.config.steps
+        switch = next((a for a in order if a < n_modes and a != mode), None)
+        if switch is None:
+            return {}
+        own = runs.get(((switch, n),)) or self.runner.run(start, ((switch, n),))
+        extra: dict[Plan, Outcome] = {((switch, n),): own}
+        if own.mode != mode or own.discount == 0.0:
+            return extra
+        for j in (a for a in order if a >= n_modes):
+            for r in self.config.detours:
+                plan = ((j, r), (switch, n))
+                extra[plan] = self.runner.run(start, plan)
+        return extra
+
+    def _scores(self, runs: dict[Plan, Outcome]) -> dict[Plan, float]:
+        """G of every plan; standstills bootstrapped from the best plan that moves."""
+        boot = {p: o.reward + o.discount * float(np.max(self.policy.masked_q(o.obs)))
+                if o.discount else o.reward for p, o in runs.items() if not o.still}
+        if not boot:  # nothing moves: Q is all there is to go by
+            return {p: o.reward + o.discount * float(np.max(self.policy.masked_q(o.obs)))
+                    for p, o in runs.items()}
+        v = max(boot.values())
+        return {p: boot[p] if p in boot else o.reward + o.discount * v
+                for p, o in runs.items()}
 
     def score(self, start: State, action: int) -> float:
-        env = self._shadow()
-        # obstacles that appeared at run time are in the rollouts too
-        obs, _ = env.reset(options={"state": start, "world": self.env.world})
-        g, discount = 0.0, 1.0
-        for _ in range(self.config.steps):
-            obs, r, terminated, truncated, _ = env.step(action)
-            g += discount * r
-            discount *= self.config.gamma
-            if terminated:
-                return g
-            if truncated:
-                break
-        return g + discount * float(np.max(self.policy.masked_q(obs)))
+        """G(a) of one candidate, bootstrapped with Q (no standstill rule: that needs the
+        other candidates)."""
+        o = self.runner.run(start, ((action, self.config.steps),))
+        if not o.discount:
+            return o.reward
+        return o.reward + o.discount * float(np.max(self.policy.masked_q(o.obs)))

@@ -25,3 +25,23 @@ class FixedQ(Policy):
 @pytest.fixture
 def fixed_q() -> type[FixedQ]:
     return FixedQ
+
+
+class ModeQ(FixedQ):
+    """Q(s, ·) = a fixed vector plus a value per tracked mode (read from the observation's
+    one-hot), so that plans ending in a better mode bootstrap higher."""
+
+    def __init__(self, q: np.ndarray, actions: ActionSet, by_mode: np.ndarray):
+        super().__init__(q, actions)
+        self.by_mode = np.asarray(by_mode, dtype=float)
+
+    def q_values(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.atleast_2d(obs)
+        mode = np.argmax(obs[:, -len(self.by_mode):], axis=1)
+        out = self.q[None, :] + self.by_mode[mode][:, None]
+        return out[0] if len(out) == 1 else out
+
+
+@pytest.fixture
+def mode_q() -> type[ModeQ]:
+    return ModeQ

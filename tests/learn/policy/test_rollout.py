@@ -86,3 +86,64 @@ def test_a_masked_policy_never_picks_or_rolls_out_a_forbidden_action(held_env, f
     unmasked = ActionSet(masked.modes, masked.configs)
     assert Decider(fixed_q(q, unmasked), start_env,
                    RolloutConfig(enabled=False)).decide(obs).action == goal
+
+
+def test_a_standstill_is_valued_by_the_roll_outs_that_move(held_env, fixed_q) -> None:
+    env, held, _ = held_env
+    saved = env.clone_state()
+    try:
+        _standstill(env, held, fixed_q)
+    finally:   # the module's env, for the tests after this one
+        env.reset(options={"state": saved})
+
+
+def _standstill(env, held, fixed_q) -> None:
+    for _ in range(4):   # at rest in the grasp: staying changes nothing
+        env.step(held)
+    target = len(env.actions) - 1
+    q = np.full(len(env.actions), -9.0)
+    q[held], q[target] = -5.0, -6.0
+    policy = fixed_q(q, env.actions)
+    # Q is the same everywhere: both roll-outs bootstrap to the same G, the tie keeps Q's order
+    plain = Decider(policy, env, RolloutConfig(actions=2, steps=2)).decide(env.observe())
+    assert plain.action == held
+    assert plain.scores[held] == pytest.approx(plain.scores[target])
+    still = Decider(policy, env, RolloutConfig(actions=2, steps=2, standstill=1e-3))
+    dec = still.decide(env.observe())
+    assert dec.action == target and dec.plan == ((target, 2),)
+    # staying two decisions, then the best that moves
+    assert dec.scores[held] == pytest.approx(-1.95 + 0.95 ** 2 * dec.scores[target])
+
+
+def test_a_detour_is_tried_where_the_best_switch_stays_in_its_mode(held_env, mode_q) -> None:
+    c = held_env[0].compiled
+    env = TaskEnv(c, actions=ActionSet.from_task(c, 0, 4))
+    held = next(m.index for m in c.graph.modes if m.held())
+    # lever start 2 of seed 0: the grasp stalls for 4 decisions; after a detour it holds
+    env.reset(options={"state": env.sampler.sample(np.random.default_rng([2, 0]))})
+    q = np.full(len(env.actions), -1.0)
+    q[held] = 0.0                     # the switch Q ranks first
+    by_mode = np.full(len(c.graph.modes), -10.0)
+    by_mode[held] = -4.0              # and holding the lever is worth more than not
+    policy = mode_q(q, env.actions, by_mode)
+    plain = Decider(policy, env, RolloutConfig(actions=2, steps=4)).decide(env.observe())
+    assert plain.action == held and plain.plan == ((held, 4),)
+    dec = Decider(policy, env, RolloutConfig(actions=2, steps=4, detours=(1,))).decide(
+        env.observe())
+    assert dec.action >= env.actions.n_modes and dec.plan == ((dec.action, 1), (held, 4))
+    assert set(dec.scores) >= set(range(env.actions.n_modes, len(env.actions)))
+    assert dec.scores[dec.action] > plain.scores[held]
+    env.step(dec.action)              # the winning plan, carried out, switches
+    for _ in range(4):
+        env.step(held)
+    assert env.state.mode == held
+
+
+def test_rollout_config_reads_and_reports_standstills_and_detours(held_env) -> None:
+    env, _, _ = held_env
+    cfg = RolloutConfig.from_spec(env.compiled.task.learning, standstill=1e-3, detours=(1, 3))
+    assert (cfg.standstill, cfg.detours) == (1e-3, (1, 3))
+    assert cfg.describe().endswith("standstill 0.001, detours 1,3")
+    assert cfg.to_json()["detours"] == [1, 3]
+    # unset, the report's config is the one written before these existed
+    assert set(RolloutConfig().to_json()) == {"enabled", "actions", "steps", "avoid_repeats"}
