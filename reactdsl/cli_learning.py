@@ -424,6 +424,11 @@ def evaluate(
         top = s["stalled_by"][0] if s["stalled_by"] else None
         held = f", most often {top['blocker']} ({top['trials']})" if top else ""
         table.add_row("stalled failures", f"{s['stalled_trials']}{held}")
+    if s.get("decide_s"):  # the real-time budget: one decision per period
+        d = s["decide_s"]
+        table.add_row("decision wall time median / max (s)",
+                      f"{d['median']:.3f} / {d['max']:.3f} ({d['late']} over "
+                      f"{d['period_s']:g} s)")
     table.add_row("wall time (s)", f"{s['wall_s']:.0f} on {s['workers']} worker(s)")
     out.print(table)
     out.print(f"report: {path}", markup=False)

@@ -10,6 +10,7 @@ decisions i ≥ 2 with a_i ≠ a_{i−1} and a_i = a_{i−2}.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -56,12 +57,20 @@ class EpisodeResult:
     """With ``record``: (t, action, Q-values) of every decision."""
     extra: dict | None = None
     """What the probes reported (``step_tap``), by probe name, plus their events."""
+    decide_s: list[float] = field(default_factory=list, repr=False)
+    """Wall time of each decision (s; roll-outs included), measured on this machine."""
+    period_s: float = 1.0
+    """The decision period 1 / ``decision_hz`` (s): a decision that takes longer is late."""
 
     def to_json(self) -> dict:
         out = {"success": self.success, "time_s": self.time_s, "decisions": self.decisions,
                "actions": self.actions, "modes": self.modes,
                "back_and_forth": self.back_and_forth, "braked": self.braked,
                "clipped": self.clipped, "min_distance": self.min_distance}
+        if self.decide_s:
+            out |= {"decide_s_mean": float(np.mean(self.decide_s)),
+                    "decide_s_max": float(np.max(self.decide_s)),
+                    "late_decisions": int(sum(d > self.period_s for d in self.decide_s))}
         if self.extra:
             out.update({k: v for k, v in self.extra.items() if k != "min_distance_series"})
         return out
@@ -89,12 +98,15 @@ def run_episode(env: TaskEnv, decider: Decider, *, start: State | None = None,
     log: list[tuple[float, int, np.ndarray]] = []
     modes = [info["mode_label"]]
     actions: list[int] = []
+    decide_s: list[float] = []
     braked = clipped = 0
     min_d = np.inf
     done = info["is_success"]
     truncated = False
     while not done and not truncated:
+        t0 = time.perf_counter()
         d = decider.decide(obs)
+        decide_s.append(time.perf_counter() - t0)
         a = d.action
         actions.append(a)
         if record:
@@ -114,7 +126,7 @@ def run_episode(env: TaskEnv, decider: Decider, *, start: State | None = None,
     extra = probe_reports(probes) if probes else None
     return EpisodeResult(bool(done), float(env.state.t), len(actions), actions, modes,
                          back_and_forth(actions), braked, clipped, float(min_d), traj, log,
-                         extra)
+                         extra, decide_s, 1.0 / env.compiled.task.learning.decision_hz)
 
 
 def probe_reports(probes: Sequence[Probe]) -> dict:

@@ -61,11 +61,23 @@ class Evaluation:
             "braked_steps": int(sum(r.braked for r in self.trials)),
             "clipped_steps": int(sum(r.clipped for r in self.trials)),
             "min_distance_m": float(min((r.min_distance for r in self.trials), default=np.inf)),
-            **self._stalls(),
+            **self._stalls(), **self._decide_times(),
             "wall_s": self.wall_s, "workers": self.workers,
             # which controllers made these figures (control/revision.py)
             "controller_revision": CONTROLLER_REVISION, **self.extra,
         }
+
+    def _decide_times(self) -> dict[str, Any]:
+        """Wall time per decision over every trial (s; this machine, its load included), and
+        the decisions that took longer than the decision period (late for real time)."""
+        times = [d for r in self.trials for d in r.decide_s]
+        if not times:
+            return {}
+        return {"decide_s": {"mean": float(np.mean(times)), "median": float(np.median(times)),
+                             "p99": float(np.percentile(times, 99)), "max": float(np.max(times)),
+                             "late": int(sum(d > r.period_s for r in self.trials
+                                             for d in r.decide_s)),
+                             "period_s": self.trials[0].period_s}}
 
     def _stalls(self) -> dict[str, Any]:
         """Failed trials that ended with the controller at rest, and the bodies, limits and
