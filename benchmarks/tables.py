@@ -96,14 +96,20 @@ def _check_rollout(where: Path, kept: dict | None, wanted: dict) -> None:
 
 
 def _adopted(run: Path, args, rollout) -> dict | None:
-    """The report ``reactdsl evaluate`` left beside the policy (``evaluation-seed<N>.json``)
-    if it is the evaluation this protocol would make: of ``run/policy.zip`` and written after
-    it, from the same starts (trials, seed), with the same roll-out and controller revision;
-    else None."""
+    """A report ``reactdsl evaluate`` left beside the policy (``evaluation-seed<N>*.json``:
+    the default name, or one given with ``-o``) if it is the evaluation this protocol would
+    make: of ``run/policy.zip`` and written after it, from the same starts (trials, seed),
+    with the same roll-out and controller revision; else None."""
+    for path in sorted(run.glob(f"evaluation-seed{args.seed}*.json")):
+        data = _same_evaluation(path, run / "policy.zip", args, rollout)
+        if data is not None:
+            return data
+    return None
+
+
+def _same_evaluation(path: Path, policy: Path, args, rollout) -> dict | None:
     from reactdsl.control.revision import CONTROLLER_REVISION
 
-    path = run / f"evaluation-seed{args.seed}{'' if args.rollout else '-greedy'}.json"
-    policy = run / "policy.zip"
     try:
         data = json.loads(path.read_text())
         s = data["summary"]

@@ -87,8 +87,6 @@ def test_evaluate_reports_json(trained: Path, tmp_path: Path) -> None:
     d = s["decide_s"]
     assert 0.0 < d["median"] <= d["p99"] <= d["max"] and d["period_s"] == 1.0
     assert "decision wall time median / max (s)" in res.output
-    trial = json.loads(report.read_text())["trials"][0]
-    assert 0.0 < trial["decide_s_mean"] <= trial["decide_s_max"] <= d["max"]
     assert s["controller_revision"] == CONTROLLER_REVISION
 
 

@@ -58,7 +58,8 @@ class EpisodeResult:
     extra: dict | None = None
     """What the probes reported (``step_tap``), by probe name, plus their events."""
     decide_s: list[float] = field(default_factory=list, repr=False)
-    """Wall time of each decision (s; roll-outs included), measured on this machine."""
+    """Wall time of each decision (s; roll-outs included), measured on this machine; not in
+    ``to_json``, so that a trial's record is the same on every run."""
     period_s: float = 1.0
     """The decision period 1 / ``decision_hz`` (s): a decision that takes longer is late."""
 
@@ -67,10 +68,6 @@ class EpisodeResult:
                "actions": self.actions, "modes": self.modes,
                "back_and_forth": self.back_and_forth, "braked": self.braked,
                "clipped": self.clipped, "min_distance": self.min_distance}
-        if self.decide_s:
-            out |= {"decide_s_mean": float(np.mean(self.decide_s)),
-                    "decide_s_max": float(np.max(self.decide_s)),
-                    "late_decisions": int(sum(d > self.period_s for d in self.decide_s))}
         if self.extra:
             out.update({k: v for k, v in self.extra.items() if k != "min_distance_series"})
         return out

@@ -128,8 +128,13 @@ def test_an_evaluation_made_by_hand_is_adopted(tmp_path: Path, capsys) -> None:
     again = json.loads(report.read_text())
     assert again["trials"] == made["trials"] and again["summary"]["train"] == \
         made["summary"]["train"]
+    # one written under another name (evaluate -o) is adopted as well
+    hand = run / "evaluation-seed4-mine.json"
+    (run / "evaluation-seed4-greedy.json").replace(hand)
+    report.unlink()
+    assert tables.main(argv) == 0
+    assert "evaluation by 'reactdsl evaluate' adopted" in capsys.readouterr().err
     # another number of starts is not this protocol's evaluation: made again
-    hand = run / "evaluation-seed4-greedy.json"
     hand.write_text(hand.read_text().replace('"trials": 1,', '"trials": 2,'))
     report.unlink()
     assert tables.main(argv) == 0
