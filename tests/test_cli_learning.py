@@ -100,7 +100,8 @@ def test_evaluate_takes_the_rollout_size_from_the_command_line(trained: Path,
     assert "top 2 x 3 decisions" in res.output and "avoiding repeats" in res.output
     s = json.loads(report.read_text())["summary"]
     assert s["rollout_config"] == {"enabled": True, "actions": 2, "steps": 3,
-                                   "avoid_repeats": True}
+                                   "avoid_repeats": True, "standstill": 1e-3,
+                                   "detours": [1, 3]}
     res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
                               "--rollout-steps", "0"])
     assert res.exit_code == 2

@@ -19,12 +19,12 @@ class Rollout(Strict):
         default=False, description="Leave out the actions already taken in the episode from "
         "a matching earlier state (breaks cycles of controllers taking turns).")
     standstill: float = Field(
-        default=0.0, ge=0.0, le=1.0, description="A roll-out whose end state is its start "
+        default=1e-3, ge=0.0, le=1.0, description="A roll-out whose end state is its start "
         "again (same mode, every observed entry but t within this, in the observation's "
         "normalised units; no moving frame) is valued by the best roll-out that moves, not "
-        "by Q there (0: off; 1e-3 is a tight bound).")
+        "by Q there (0: off).")
     detours: list[Annotated[int, Field(ge=1)]] = Field(
-        default_factory=list, max_length=4, description="Where the switch Q ranks first "
+        default_factory=lambda: [1, 3], max_length=4, description="Where the switch Q ranks first "
         "does not leave the mode in its roll-out, also roll out each random target for R "
         "decisions, then that switch, for each R listed (empty: no detours).")
 

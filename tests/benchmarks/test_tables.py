@@ -170,7 +170,7 @@ def test_a_roll_out_beyond_the_papers_gets_reports_of_its_own(tmp_path: Path, ca
     # under the paper's roll-out's name it is refused, not tabled as the paper's
     (out / "policy-seed0.json").write_text(report.read_text())
     with pytest.raises(SystemExit) as exc:
-        tables.main([*argv, "--kept-only"])
+        tables.main([*argv, "--kept-only", "--standstill", "0", "--detours", "none"])
     assert exc.value.code == 2
     assert "evaluated with another roll-out" in capsys.readouterr().err
     with pytest.raises(SystemExit) as exc:

@@ -16,9 +16,9 @@ its target (grasping the lever takes ~2 s), and the greedy continuation is exact
 in the paper's failure mode (two controllers whose Q-values are both over-estimated, taking
 turns). The simulation is the same deterministic controller and integrator the real step uses.
 
-Standstills (``learning.rollout.standstill``, a tolerance; 0 = off): a candidate whose
-roll-out ends where it began (``plans``: same mode, the observation unchanged but for t, no
-moving frame) is bootstrapped with the best G of the candidates that move,
+Standstills (``learning.rollout.standstill``, a tolerance, 1e-3 by default; 0 = off): a
+candidate whose roll-out ends where it began (``plans``: same mode, the observation unchanged
+but for t, no moving frame) is bootstrapped with the best G of the candidates that move,
 
     G(a) = Σ_{i<n} γ^i r_i + γ^n max_{b moves} G(b)   <   max_{b moves} G(b),
 
@@ -27,12 +27,14 @@ put borrows the value Q promises for leaving, which is how pr2's policies held a
 the time limit (docs/results.md, sessions 10–12). Where every top-k candidate stands still,
 the next actions in Q order are rolled out until one moves.
 
-Detours (``learning.rollout.detours``, decision counts R; empty = off): where the switch Q
-ranks first (the best mode action other than the tracked mode's own) does not leave the mode
-in its roll-out, each allowed random target j is also tried as the plan "j for R decisions,
-then that switch for ``steps``", scored like a roll-out (bootstrapped after R + steps
-decisions) under j, which is what is taken if it wins. A mode-switch controller stuck in a
-local minimum (a finger against the cabinet) often switches after one such detour.
+Detours (``learning.rollout.detours``, decision counts R, [1, 3] by default; empty = off):
+where the switch Q ranks first (the best mode action other than the tracked mode's own) does
+not leave the mode in its roll-out, each allowed random target j is also tried as the plan
+"j for R decisions, then that switch for ``steps``", scored like a roll-out (bootstrapped
+after R + steps decisions) under j, which is what is taken if it wins. A mode-switch
+controller stuck in a local minimum (a finger against the cabinet) often switches after one
+such detour. Measured (same policies, same 100 starts): pr2 80 / 42 / 67 % → 98 / 100 / 96 %,
+delta seed 2 88 → 100 %, the lever 100 → 100 %.
 
 Repeats (``learning.rollout.avoid_repeats``, off by default; greedy decisions too): the
 actions already taken in this episode from a matching earlier state (``revisits``) are left
@@ -63,9 +65,9 @@ class RolloutConfig:
     steps: int = 4
     gamma: float = 0.95
     avoid_repeats: bool = False
-    standstill: float = 0.0
+    standstill: float = 1e-3
     """Bound on the observed entries' change that makes a roll-out a standstill (0: off)."""
-    detours: tuple[int, ...] = ()
+    detours: tuple[int, ...] = (1, 3)
     """Decisions R of a random-target detour before the best switch (empty: none)."""
 
     @classmethod
@@ -95,7 +97,8 @@ class RolloutConfig:
     def to_json(self) -> dict:
         out = {"enabled": self.enabled, "actions": self.actions, "steps": self.steps,
                "avoid_repeats": self.avoid_repeats}
-        # keys only where set: reports written before they existed still match their config
+        # keys only where set: reports of the plain roll-out, written before these existed,
+        # still match theirs (``--standstill 0 --detours none``)
         if self.standstill > 0:
             out["standstill"] = self.standstill
         if self.detours:

@@ -105,10 +105,12 @@ def _standstill(env, held, fixed_q) -> None:
     q[held], q[target] = -5.0, -6.0
     policy = fixed_q(q, env.actions)
     # Q is the same everywhere: both roll-outs bootstrap to the same G, the tie keeps Q's order
-    plain = Decider(policy, env, RolloutConfig(actions=2, steps=2)).decide(env.observe())
+    plain = Decider(policy, env, RolloutConfig(actions=2, steps=2, standstill=0.0,
+                                               detours=())).decide(env.observe())
     assert plain.action == held
     assert plain.scores[held] == pytest.approx(plain.scores[target])
-    still = Decider(policy, env, RolloutConfig(actions=2, steps=2, standstill=1e-3))
+    still = Decider(policy, env, RolloutConfig(actions=2, steps=2, standstill=1e-3,
+                                               detours=()))
     dec = still.decide(env.observe())
     assert dec.action == target and dec.plan == ((target, 2),)
     # staying two decisions, then the best that moves
@@ -126,7 +128,8 @@ def test_a_detour_is_tried_where_the_best_switch_stays_in_its_mode(held_env, mod
     by_mode = np.full(len(c.graph.modes), -10.0)
     by_mode[held] = -4.0              # and holding the lever is worth more than not
     policy = mode_q(q, env.actions, by_mode)
-    plain = Decider(policy, env, RolloutConfig(actions=2, steps=4)).decide(env.observe())
+    plain = Decider(policy, env, RolloutConfig(actions=2, steps=4, detours=())).decide(
+        env.observe())
     assert plain.action == held and plain.plan == ((held, 4),)
     dec = Decider(policy, env, RolloutConfig(actions=2, steps=4, detours=(1,))).decide(
         env.observe())
@@ -145,5 +148,9 @@ def test_rollout_config_reads_and_reports_standstills_and_detours(held_env) -> N
     assert (cfg.standstill, cfg.detours) == (1e-3, (1, 3))
     assert cfg.describe().endswith("standstill 0.001, detours 1,3")
     assert cfg.to_json()["detours"] == [1, 3]
-    # unset, the report's config is the one written before these existed
-    assert set(RolloutConfig().to_json()) == {"enabled", "actions", "steps", "avoid_repeats"}
+    # on by default; off, the report's config is the one written before these existed
+    assert (RolloutConfig().standstill, RolloutConfig().detours) == (1e-3, (1, 3))
+    assert RolloutConfig.from_spec(env.compiled.task.learning).to_json() == \
+        RolloutConfig().to_json()
+    plain = RolloutConfig(standstill=0.0, detours=())
+    assert set(plain.to_json()) == {"enabled", "actions", "steps", "avoid_repeats"}
