@@ -14,8 +14,10 @@ episode, the planner's success, execution time, planning time and planning + exe
 ``--kept-only`` builds the tables from the JSON files already under ``--out`` (the committed
 ones: ``policy-seed<s>.json`` for s < K, ``policy-seed<s>-masked.json`` with ``--action-mask
 reachable``, ``…-untimed.json`` for policies without t in the observation (``--observe-time
-auto`` or ``never``; by default t is observed, as in the paper), ``planner.json`` or
-``planner-evaluation.json``)
+auto`` or ``never``; by default t is observed, as in the paper), ``…-standstill`` and
+``…-detours1-3`` for the roll-out's standstills and detours (``learning.rollout``; on by
+default since session 12, so ``--standstill 0 --detours none`` finds the earlier reports of
+the paper's roll-out), ``planner.json`` or ``planner-evaluation.json``)
 without training, evaluating or planning anything; K is then the number of policy files
 found, which may be fewer than ``--k``.
 

@@ -26,7 +26,8 @@ def test_failures_are_replayed_ranked_and_forced(tmp_path: Path, capsys) -> None
             "--max-steps", "3", "--no-planner", "--workers", "1", "--quiet", "--seed", "5",
             "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
     assert tables.main(argv) == 0
-    report = tmp_path / "out" / "lever" / "policy-seed0.json"
+    # the default roll-out (standstills, detours) names the report
+    report = tmp_path / "out" / "lever" / "policy-seed0-standstill-detours1-3.json"
     trials = json.loads(report.read_text())["trials"]
     failed = [i for i, t in enumerate(trials) if not t["success"]]
     assert failed, "the 2-episode policy is expected to miss the goal from these starts"

@@ -97,11 +97,11 @@ class RolloutConfig:
     def to_json(self) -> dict:
         out = {"enabled": self.enabled, "actions": self.actions, "steps": self.steps,
                "avoid_repeats": self.avoid_repeats}
-        # keys only where set: reports of the plain roll-out, written before these existed,
-        # still match theirs (``--standstill 0 --detours none``)
-        if self.standstill > 0:
+        # keys only where they act: reports of the plain roll-out and greedy ones, written
+        # before these existed, still match theirs (``--standstill 0 --detours none``)
+        if self.enabled and self.standstill > 0:
             out["standstill"] = self.standstill
-        if self.detours:
+        if self.enabled and self.detours:
             out["detours"] = list(self.detours)
         return out
 

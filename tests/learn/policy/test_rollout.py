@@ -61,7 +61,8 @@ def test_rollout_config_overrides_the_tasks_size_only_where_given(held_env) -> N
     cfg = RolloutConfig.from_spec(learning, actions=8)
     assert (cfg.actions, cfg.steps, cfg.gamma) == (8, learning.rollout.steps, learning.gamma)
     assert RolloutConfig.from_spec(learning, enabled=False, steps=2).describe() == "off"
-    assert cfg.describe() == f"on (top 8 x {learning.rollout.steps} decisions)"
+    assert cfg.describe() == (f"on (top 8 x {learning.rollout.steps} decisions), "
+                              "standstill 0.001, detours 1,3")
 
 
 def test_a_masked_policy_never_picks_or_rolls_out_a_forbidden_action(held_env, fixed_q) -> None:
@@ -154,3 +155,4 @@ def test_rollout_config_reads_and_reports_standstills_and_detours(held_env) -> N
         RolloutConfig().to_json()
     plain = RolloutConfig(standstill=0.0, detours=())
     assert set(plain.to_json()) == {"enabled", "actions", "steps", "avoid_repeats"}
+    assert set(RolloutConfig(enabled=False).to_json()) == set(plain.to_json())  # greedy
