@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from reactdsl.env import ActionSet
+from reactdsl.compiler import CompiledTask, compile_task
+from reactdsl.env import ActionSet, TaskEnv
+from reactdsl.graph.checks import nominal_start
 from reactdsl.learn.policy import Policy
+from reactdsl.sim.state import State
+
+ROOT = Path(__file__).resolve().parents[3]
 
 
 class FixedQ(Policy):
@@ -45,3 +53,26 @@ class ModeQ(FixedQ):
 @pytest.fixture
 def mode_q() -> type[ModeQ]:
     return ModeQ
+
+
+@pytest.fixture(scope="module")
+def lever_task(tmp_path_factory) -> CompiledTask:
+    return compile_task(ROOT / "tasks" / "lever.yaml", tmp_path_factory.mktemp("lever"))
+
+
+def _grasp(c: CompiledTask, decisions: int) -> tuple[TaskEnv, int]:
+    """The lever env (2 random targets) after ``decisions`` of the grasp from the nominal
+    start, and the grasped mode."""
+    env = TaskEnv(c, actions=ActionSet.from_task(c, 0, 2))
+    q0 = nominal_start(c.symbols)
+    env.reset(options={"state": State(q0, np.zeros_like(q0), 0.0, c.graph.start)})
+    held = next(m.index for m in c.graph.modes if m.held())
+    for _ in range(decisions):
+        env.step(held)
+    assert env.state.mode == held
+    return env, held
+
+
+@pytest.fixture(scope="session")
+def grasp_lever() -> Callable[[CompiledTask, int], tuple[TaskEnv, int]]:
+    return _grasp

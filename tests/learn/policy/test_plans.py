@@ -9,24 +9,16 @@ import pytest
 
 from reactdsl.compiler import compile_task
 from reactdsl.env import ActionSet, TaskEnv
-from reactdsl.graph.checks import nominal_start
 from reactdsl.learn.policy.plans import PlanRunner
-from reactdsl.sim.state import State
 
 ROOT = Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture(scope="module")
-def lever(tmp_path_factory):
+def lever(lever_task, grasp_lever):
     """The lever env, and its state held at rest after the grasp from the nominal start."""
-    c = compile_task(ROOT / "tasks" / "lever.yaml", tmp_path_factory.mktemp("plans"))
-    env = TaskEnv(c, actions=ActionSet.from_task(c, 0, 2))
-    q0 = nominal_start(c.symbols)
-    env.reset(options={"state": State(q0, np.zeros_like(q0), 0.0, c.graph.start)})
-    held = next(m.index for m in c.graph.modes if m.held())
-    for _ in range(8):
-        env.step(held)
-    assert env.state.mode == held and np.max(np.abs(env.state.qd)) < 1e-3
+    env, held = grasp_lever(lever_task, 8)
+    assert np.max(np.abs(env.state.qd)) < 1e-3
     return env, held
 
 

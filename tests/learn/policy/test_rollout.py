@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reactdsl.compiler import compile_task
 from reactdsl.env import ActionSet, TaskEnv
 from reactdsl.graph.checks import nominal_start
 from reactdsl.learn.episode import back_and_forth
@@ -18,17 +17,10 @@ ROOT = Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture(scope="module")
-def held_env(tmp_path_factory):
+def held_env(lever_task, grasp_lever):
     """The lever env in the grasped mode, reached from the nominal start by the grasp."""
-    c = compile_task(ROOT / "tasks" / "lever.yaml", tmp_path_factory.mktemp("rollout"))
-    env = TaskEnv(c, actions=ActionSet.from_task(c, 0, 2))
-    q0 = nominal_start(c.symbols)
-    env.reset(options={"state": State(q0, np.zeros_like(q0), 0.0, c.graph.start)})
-    held = next(m.index for m in c.graph.modes if m.held())
-    for _ in range(4):
-        env.step(held)
-    assert env.state.mode == held
-    return env, held, c.graph.goal[0]
+    env, held = grasp_lever(lever_task, 4)
+    return env, held, lever_task.graph.goal[0]
 
 
 def test_rollout_overrules_a_wrong_argmax(held_env, fixed_q) -> None:
