@@ -16,7 +16,8 @@ saw). ``learning.observe_time`` chooses: ``always`` (the default, the paper's), 
 exactly when the task has a moving frame, ``world.moving_frames``) or ``never``. Measured on
 pr2 (docs/results.md, sessions 10–11): the same data without t gave 42 % against 69 % with
 it (seed 1), and K = 3 policies without t 80 / 42 / 67 %, no better than with t; the failures
-still hold a handle and stay.
+still hold a handle and stay (what the roll-out's standstills and detours resolved, session 12:
+98 / 100 / 96 % on the same policies without t).
 """
 
 from __future__ import annotations
