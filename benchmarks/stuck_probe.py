@@ -148,16 +148,13 @@ def main(argv: list[str] | None = None) -> int:
 
     from reactdsl.compiler import compile_task
     from reactdsl.env.task_env import TaskEnv
-    from reactdsl.learn.policy import Decider, Policy, PolicyError, RolloutConfig
+    from reactdsl.learn.policy import Decider, Policy, PolicyError, RolloutConfig, parse_detours
     from reactdsl.plan import goal_distances
 
     try:
-        lengths = tuple(int(r) for r in args.detours.split(",") if r.strip())
-        if any(r < 1 for r in lengths):
-            raise ValueError
-    except ValueError:
-        print(f"error: --detours: expected decisions ≥ 1 separated by commas, not "
-              f"{args.detours!r} (e.g. --detours 1,3)", file=sys.stderr)
+        lengths = parse_detours(args.detours) if args.detours.strip() else ()
+    except ValueError as e:
+        print(f"error: --detours: {e}", file=sys.stderr)
         return 2
     try:
         report = json.loads(args.evaluation.read_text())

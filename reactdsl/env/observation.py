@@ -72,6 +72,11 @@ class ObservationMap:
         self.dim = 2 * self.nq + int(self.time) + self.n_modes
         self.space = spaces.Box(-BOUND, BOUND, shape=(self.dim,), dtype=np.float32)
 
+    @property
+    def time_index(self) -> int | None:
+        """Where the entry 2 t / T − 1 sits in the observation (None: not observed)."""
+        return 2 * self.nq if self.time else None
+
     def __call__(self, state: State) -> np.ndarray:
         q = np.where(self.wrap, np.mod(state.q + math.pi, 2 * math.pi) - math.pi, state.q)
         out = np.zeros(self.dim, dtype=np.float64)

@@ -17,7 +17,9 @@ the same plan again, forever. Its bootstrap is the best return of the plans from
 state that do move (``Decider``), never Q(s_N), which only restates Q(s): waiting and then
 doing the best thing is always worse than doing it now. Measured on pr2 (docs/results.md,
 session 12): staying in a held grasp moves the observation by ~1e-13, a controller stalled
-against a collision by 1e-12–1e-3, while moving roll-outs move it by ≥ 1e-2.
+against a collision by 1e-12–1e-3, while moving roll-outs move it by ≥ 1e-2; a robot creeping
+to rest against the door (pr2 seed 2, start mode) moved it by 0.7–2.2e-3, about the default
+tolerance, and is not always caught.
 """
 
 from __future__ import annotations
@@ -58,10 +60,9 @@ class PlanRunner:
         # a moving frame makes t part of the physics: no state recurs
         moving = bool(env.compiled.world.frames.moving())
         self.tolerance = 0.0 if moving else float(tolerance)
-        om = env.obs_map
-        self._physical = np.ones(om.dim, dtype=bool)
-        if om.time:
-            self._physical[2 * om.nq] = False
+        self._physical = np.ones(env.obs_map.dim, dtype=bool)
+        if env.obs_map.time_index is not None:
+            self._physical[env.obs_map.time_index] = False
 
     def _env(self) -> TaskEnv:
         if self._shadow is None:

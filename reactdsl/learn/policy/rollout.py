@@ -205,19 +205,15 @@ class Decider:
 
     def _scores(self, runs: dict[Plan, Outcome]) -> dict[Plan, float]:
         """G of every plan; standstills bootstrapped from the best plan that moves."""
-        boot = {p: o.reward + o.discount * float(np.max(self.policy.masked_q(o.obs)))
-                if o.discount else o.reward for p, o in runs.items() if not o.still}
+        boot = {p: self._with_q(o) for p, o in runs.items() if not o.still}
         if not boot:  # nothing moves: Q is all there is to go by
-            return {p: o.reward + o.discount * float(np.max(self.policy.masked_q(o.obs)))
-                    for p, o in runs.items()}
+            return {p: self._with_q(o) for p, o in runs.items()}
         v = max(boot.values())
         return {p: boot[p] if p in boot else o.reward + o.discount * v
                 for p, o in runs.items()}
 
-    def score(self, start: State, action: int) -> float:
-        """G(a) of one candidate, bootstrapped with Q (no standstill rule: that needs the
-        other candidates)."""
-        o = self.runner.run(start, ((action, self.config.steps),))
+    def _with_q(self, o: Outcome) -> float:
+        """G bootstrapped with max Q where the plan ended (none in the goal set)."""
         if not o.discount:
             return o.reward
         return o.reward + o.discount * float(np.max(self.policy.masked_q(o.obs)))
