@@ -122,6 +122,10 @@ DetoursOpt = Annotated[str | None, typer.Option(
     "switch; 'none' turns them off [default: the task's learning.rollout.detours].",
     show_default=False)]
 
+RolloutWorkersOpt = Annotated[int, typer.Option(
+    "--rollout-workers", min=1, help="Run each decision's roll-outs in this many worker "
+    "processes: the same decisions, less wall time per decision where cores are free.")]
+
 
 def _detours(text: str | None) -> tuple[int, ...] | None:
     """``--detours``: None (the task's) or ``parse_detours``."""
@@ -218,6 +222,7 @@ def run(
     avoid_repeats: RepeatsOpt = None,
     standstill: StandstillOpt = None,
     detours: DetoursOpt = None,
+    rollout_workers: RolloutWorkersOpt = 1,
     trajectory: Annotated[Path | None, typer.Option(
         "--trajectory", "-t", help="Write the trajectory (t, q, qd, mode per control step) "
         "as .npz [default: <policy folder>/run-seed<N>.npz].")] = None,
@@ -257,10 +262,13 @@ def run(
         decider = Decider(pol, env, RolloutConfig.from_spec(
             compiled.task.learning, enabled=rollout, actions=rollout_actions,
             steps=rollout_steps, avoid_repeats=avoid_repeats, standstill=standstill,
-            detours=_detours(detours)))
-        with err.status("running the episode", spinner="dots"):
-            res = run_episode(env, decider, start=state, record=True,
-                              probes=[Measure(series=True)])
+            detours=_detours(detours)), workers=rollout_workers)
+        try:
+            with err.status("running the episode", spinner="dots"):
+                res = run_episode(env, decider, start=state, record=True,
+                                  probes=[Measure(series=True)])
+        finally:
+            decider.close()
     stem = f"run-{start.stem}" if start is not None else f"run-seed{seed}"
     traj_path = trajectory or policy.parent / f"{stem}.npz"
     names = [c.name for c in compiled.world.coordinates]
@@ -278,6 +286,12 @@ def run(
     out.print("modes: " + " -> ".join(res.modes), markup=False, soft_wrap=True)
     out.print("actions: " + ", ".join(pol.actions.label(a) for a in res.actions), markup=False,
               soft_wrap=True)
+    if res.decide_s:
+        late = sum(d > res.period_s for d in res.decide_s)
+        out.print(f"decision wall time: median {np.median(res.decide_s):.3f} s, max "
+                  f"{max(res.decide_s):.3f} s, {late} of {len(res.decide_s)} over the "
+                  f"{res.period_s:g} s period ({rollout_workers} roll-out worker"
+                  f"{'s' if rollout_workers > 1 else ''})", markup=False)
     stall = None
     if not res.success and res.actions:
         from .sim.stall import episode_stall
@@ -344,6 +358,7 @@ def evaluate(
     detours: DetoursOpt = None,
     workers: Annotated[int | None, typer.Option(help="Worker processes [default: all "
                                                 "cores].")] = None,
+    rollout_workers: RolloutWorkersOpt = 1,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="JSON report "
                       "[default: <policy folder>/evaluation-seed<N>.json, with --disturb "
                       "reactivity-seed<N>.json].")] = None,
@@ -392,7 +407,8 @@ def evaluate(
     if disturb:
         _evaluate_disturbed(file, compiled, policy, trials, seed, rollout, cfg, workers, output,
                             list(dict.fromkeys(disturb)), drop_after, obstacle_radius, pushes,
-                            html_failures, obstacle_placement.value.replace("-", "_"))
+                            html_failures, obstacle_placement.value.replace("-", "_"),
+                            rollout_workers)
         return
     from .learn.evaluate import TrialOptions
     from .learn.evaluate import evaluate as run_evaluate
@@ -401,7 +417,7 @@ def evaluate(
         opts = None if html_failures is None else \
             [TrialOptions(None, 60.0, str(html_failures))] * trials
         ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers,
-                          options=opts)
+                          options=opts, rollout_workers=rollout_workers)
     s = ev.summary()
     path = output or policy.parent / f"evaluation-seed{seed}{'' if rollout else '-greedy'}.json"
     with _user_errors(file):
@@ -455,7 +471,8 @@ def _evaluate_disturbed(file: Path, compiled: CompiledTask, policy: Path, trials
                         seed: int, rollout: bool, cfg: RolloutConfig, workers: int | None,
                         output: Path | None, kinds: list[Disturb], drop_after: float,
                         obstacle_radius: float, pushes: int, html_failures: Path | None,
-                        obstacle_placement: str = "clear_path") -> None:
+                        obstacle_placement: str = "clear_path", rollout_workers: int = 1
+                        ) -> None:
     """The reactivity protocol; ``rollout``: the command's flag (names the report), ``cfg``:
     the roll-out it runs with."""
     from .learn.disturb import DisturbSpec
@@ -465,7 +482,8 @@ def _evaluate_disturbed(file: Path, compiled: CompiledTask, policy: Path, trials
         spec = DisturbSpec("none", drop_after, obstacle_radius, pushes, obstacle_placement)
         rep = run_protocol(file, policy, [k.value for k in kinds], trials=trials, seed=seed,
                            rollout=cfg, workers=workers, spec=spec, html_failures=html_failures,
-                           say=lambda m: err.print(f"run: {m}", markup=False))
+                           say=lambda m: err.print(f"run: {m}", markup=False),
+                           rollout_workers=rollout_workers)
     path = output or policy.parent / f"reactivity-seed{seed}{'' if rollout else '-greedy'}.json"
     atomic_write_text(path, json.dumps(rep, indent=1) + "\n")
     runs = rep["summary"]

@@ -90,6 +90,29 @@ def test_evaluate_reports_json(trained: Path, tmp_path: Path) -> None:
     assert s["controller_revision"] == CONTROLLER_REVISION
 
 
+def test_roll_out_workers_change_the_wall_time_not_the_result(trained: Path,
+                                                              tmp_path: Path) -> None:
+    common = ["evaluate", LEVER, "--policy", str(trained / "policy.zip"), "--trials", "1",
+              "--workers", "1", "--rollout-actions", "2", "--rollout-steps", "2",
+              "--detours", "1"]
+    reports = []
+    for w in ("1", "2"):
+        report = tmp_path / f"e{w}.json"
+        res = runner.invoke(app, [*common, "--rollout-workers", w, "-o", str(report)])
+        assert res.exit_code == 0, res.output
+        reports.append(json.loads(report.read_text()))
+    one, two = ([{k: v for k, v in t.items() if k != "extra"} for t in r["trials"]]
+                for r in reports)
+    assert one == two and one[0]["decisions"] > 0
+    res = runner.invoke(app, ["run", LEVER, "--policy", str(trained / "policy.zip"),
+                              "--rollout-actions", "2", "--rollout-steps", "2", "--detours",
+                              "none", "--rollout-workers", "2", "-t", str(tmp_path / "t.npz")])
+    assert res.exit_code in (0, 1), res.output
+    assert "decision wall time: median" in res.output and "(2 roll-out workers)" in res.output
+    res = runner.invoke(app, [*common, "--rollout-workers", "0"])
+    assert res.exit_code == 2 and "rollout-workers" in res.output
+
+
 def test_evaluate_takes_the_rollout_size_from_the_command_line(trained: Path,
                                                               tmp_path: Path) -> None:
     report = tmp_path / "e.json"

@@ -37,7 +37,7 @@ from ..compiler import CompiledTask, compile_task
 from ..control.controller import Controller
 from ..sim import arguments
 from ..sim.arguments import ArgumentError
-from ..sim.obstacles import add_to_controller
+from ..sim.obstacles import add_to_controller, parse_obstacle
 from ..sim.safety import violation
 from ..sim.simulator import Simulator
 from ..sim.state import State
@@ -82,6 +82,10 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
         """Set to a list to record (t, q, q̇, mode) after every control step."""
         self.world = compiled.world
         """The world the controllers avoid (the task's plus run-time obstacles)."""
+        self.obstacles_added: tuple[Obstacle, ...] | None = ()
+        """The run-time obstacles of ``world``, in order (``add_obstacle``); None once it
+        avoids a world given whole (``use_world``, ``reset``'s option), whose obstacles it
+        does not know."""
 
     @property
     def sampler(self) -> StartSampler:
@@ -167,14 +171,18 @@ class TaskEnv(gym.Env[np.ndarray, np.int64]):
         if not isinstance(description, dict | Obstacle):
             raise ArgumentError(f"obstacle must be a mapping in task-file syntax, got "
                                 f"{type(description).__name__}")
-        self.sim.add_obstacle(description)
+        obstacle = parse_obstacle(description)
+        self.sim.add_obstacle(obstacle)
         self.world = self.sim.world
+        if self.obstacles_added is not None:
+            self.obstacles_added = (*self.obstacles_added, obstacle)
 
     def use_world(self, world) -> None:
         """Avoid ``world``'s obstacles from now on."""
         if world is not self.world:
             self.world = world
             add_to_controller(self.controller, world)
+            self.obstacles_added = () if world is self.compiled.world else None
         if self.sim is not None:
             self.sim.world = world
 

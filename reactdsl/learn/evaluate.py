@@ -98,7 +98,7 @@ _WORKER: dict[str, Any] = {}
 
 
 def _init(task: str, policy: str, build_dir: str | None, rollout: RolloutConfig,
-          parent: int | None = None) -> None:
+          rollout_workers: int = 1, parent: int | None = None) -> None:
     if parent is not None:  # a worker process: it ends with the driver, SIGKILL included
         from .data.executors import die_with_parent
 
@@ -114,7 +114,7 @@ def _init(task: str, policy: str, build_dir: str | None, rollout: RolloutConfig,
     compiled = compile_task(task, build_dir)
     pol = Policy.load(policy, compiled)
     env = TaskEnv(compiled, actions=pol.actions, observe_time=pol.observes_time)
-    _WORKER.update(env=env, decider=Decider(pol, env, rollout))
+    _WORKER.update(env=env, decider=Decider(pol, env, rollout, workers=rollout_workers))
 
 
 @dataclass(frozen=True)
@@ -159,9 +159,12 @@ def _with_stall(env, res: EpisodeResult) -> EpisodeResult:
 def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: int = 0,
              rollout: RolloutConfig | None = None, workers: int | None = None,
              build_dir: str | Path | None = None, progress: bool = True,
-             options: list[TrialOptions] | None = None) -> Evaluation:
+             options: list[TrialOptions] | None = None, rollout_workers: int = 1
+             ) -> Evaluation:
     """Run ``trials`` episodes; ``rollout`` None: the task's ``learning.rollout``;
-    ``options[i]``: trial i's disturbance and measurements (``disturb.trial``)."""
+    ``options[i]``: trial i's disturbance and measurements (``disturb.trial``);
+    ``rollout_workers``: processes each trial worker runs its roll-outs in (``pool``; the
+    results do not depend on it, the decisions' wall time does)."""
     from ..compiler import compile_task
     from .policy import Policy, RolloutConfig
 
@@ -170,7 +173,8 @@ def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: i
     if rollout is None:
         rollout = RolloutConfig.from_spec(compiled.task.learning)
     n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
-    args = (str(task), str(policy), None if build_dir is None else str(build_dir), rollout)
+    args = (str(task), str(policy), None if build_dir is None else str(build_dir), rollout,
+            rollout_workers)
     results: list[EpisodeResult] = []
     t0 = time.perf_counter()
     jobs: list[tuple] = [(seed, i) if options is None else (seed, i, options[i])
@@ -178,9 +182,12 @@ def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: i
     with _progress(progress, trials, "evaluating") as advance:
         if n_workers == 1:
             _init(*args)
-            for j in jobs:
-                results.append(_trial(j))
-                advance(results[-1])
+            try:
+                for j in jobs:
+                    results.append(_trial(j))
+                    advance(results[-1])
+            finally:
+                _WORKER.pop("decider").close()
         else:
             with ProcessPoolExecutor(n_workers, mp_context=get_context("spawn"),
                                      initializer=_init, initargs=(*args, os.getpid())

@@ -79,13 +79,14 @@ def summarise(ev: Evaluation, kind: str) -> dict[str, Any]:
 def run_protocol(task: str | Path, policy: str | Path, kinds: list[str], *, trials: int,
                  seed: int = 0, rollout=None, workers: int | None = None,
                  spec: DisturbSpec | None = None, html_failures: Path | None = None,
-                 progress: bool = True, say=print) -> dict[str, Any]:
+                 progress: bool = True, say=print, rollout_workers: int = 1
+                 ) -> dict[str, Any]:
     """{'undisturbed': figures, <kind>: figures, ...} and each run's trials."""
     base_spec = spec or DisturbSpec()
     html = None if html_failures is None else str(html_failures)
     say("undisturbed")
     base = evaluate(task, policy, trials=trials, seed=seed, rollout=rollout, workers=workers,
-                    progress=progress,
+                    progress=progress, rollout_workers=rollout_workers,
                     options=[TrialOptions(DisturbSpec("none"), 60.0, html)] * trials)
     refs = [r.time_s for r in base.trials]
     runs = {"undisturbed": summarise(base, "none")}
@@ -94,7 +95,7 @@ def run_protocol(task: str | Path, policy: str | Path, kinds: list[str], *, tria
         say(kind)
         s = replace(base_spec, kind=kind)
         ev = evaluate(task, policy, trials=trials, seed=seed, rollout=rollout, workers=workers,
-                      progress=progress,
+                      progress=progress, rollout_workers=rollout_workers,
                       options=[TrialOptions(s, refs[i], html) for i in range(trials)])
         runs[kind] = summarise(ev, kind)
         per_trial[kind] = [r.to_json() for r in ev.trials]

@@ -36,6 +36,10 @@ controller stuck in a local minimum (a finger against the cabinet) often switche
 such detour. Measured (same policies, same 100 starts): pr2 80 / 42 / 67 % → 98 / 100 / 96 %,
 delta seed 2 88 → 100 %, the lever 100 → 100 %.
 
+Workers (``Decider(workers=W)``, ``--rollout-workers``): each batch of plans (the top-k, then
+the detours) runs in W processes (``pool``); the outcomes, and so the decisions, are the
+same as in-process, only the wall time of a decision changes.
+
 Repeats (``learning.rollout.avoid_repeats``, off by default; greedy decisions too): the
 actions already taken in this episode from a matching earlier state (``revisits``) are left
 out of the candidates, unless that leaves none.
@@ -52,6 +56,7 @@ from ...env.task_env import TaskEnv
 from ...sim.state import State
 from .bundle import Policy
 from .plans import Outcome, Plan, PlanRunner
+from .pool import PlanPool
 from .revisits import Revisits
 
 if TYPE_CHECKING:
@@ -135,13 +140,32 @@ class Decision:
 class Decider:
     """Chooses actions for ``env``'s current state; rollouts run in a private copy."""
 
-    def __init__(self, policy: Policy, env: TaskEnv, config: RolloutConfig):
+    def __init__(self, policy: Policy, env: TaskEnv, config: RolloutConfig, *,
+                 workers: int = 1):
         policy.check_observation(env.observation_space.shape)
         self.policy = policy
         self.env = env
         self.config = config
         self.runner = PlanRunner(env, config.gamma, config.standstill)
         self.revisits = Revisits(env.compiled) if config.avoid_repeats else None
+        self.pool: PlanPool | None = None
+        """Roll-out worker processes (``workers`` > 1 with the roll-out on; ``pool``)."""
+        if workers > 1 and config.enabled and config.actions > 1:
+            self.pool = PlanPool(env, config.gamma, self.runner.tolerance, workers)
+
+    def close(self) -> None:
+        """End the roll-out workers, if any."""
+        if self.pool is not None:
+            self.pool.close()
+            self.pool = None
+
+    def _run_all(self, start: State, plans: list[Plan]) -> dict[Plan, Outcome]:
+        """The outcomes of ``plans`` from ``start``: in the pool when there is one (the same
+        outcomes, in parallel), else one after another."""
+        out = self.pool.run_many(start, plans) if self.pool is not None and plans else None
+        if out is None:
+            out = [self.runner.run(start, p) for p in plans]
+        return dict(zip(plans, out, strict=True))
 
     def reset(self) -> None:
         """A new episode begins (forgets the states of the last one)."""
@@ -168,12 +192,11 @@ class Decider:
         start = self.env.clone_state()
         order = [int(a) for a in order]
         n = self.config.steps
-        runs: dict[Plan, Outcome] = {((a, n),): self.runner.run(start, ((a, n),))
-                                     for a in order[: self.config.actions]}
+        runs = self._run_all(start, [((a, n),) for a in order[: self.config.actions]])
         for a in order[self.config.actions:]:  # until one moves (only with standstills)
             if any(not o.still for o in runs.values()):
                 break
-            runs[((a, n),)] = self.runner.run(start, ((a, n),))
+            runs |= self._run_all(start, [((a, n),)])
         runs |= self._detours(start, order, runs)
         scores = self._scores(runs)
         # max keeps the first of equal scores, and the dict is in Q order, detours after
@@ -197,11 +220,9 @@ class Decider:
         extra: dict[Plan, Outcome] = {((switch, n),): own}
         if own.mode != mode or own.discount == 0.0:
             return extra
-        for j in (a for a in order if a >= n_modes):
-            for r in self.config.detours:
-                plan = ((j, r), (switch, n))
-                extra[plan] = self.runner.run(start, plan)
-        return extra
+        return extra | self._run_all(start, [((j, r), (switch, n))
+                                             for j in order if j >= n_modes
+                                             for r in self.config.detours])
 
     def _scores(self, runs: dict[Plan, Outcome]) -> dict[Plan, float]:
         """G of every plan; standstills bootstrapped from the best plan that moves."""

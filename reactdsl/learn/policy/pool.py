@@ -1,0 +1,93 @@
+"""Roll-outs in parallel: a decision's plans run in worker processes.
+
+The plans of one decision (``rollout``: the top-k candidates, then the detours) are
+independent — each starts from the same state in a private simulator — so W workers cut the
+wall time of the roll-out part of a decision by up to W (the batch of k plans takes ⌈k/W⌉
+plan times instead of k). The outcomes are those of the in-process ``PlanRunner``: every
+worker runs the same compiled controllers and integrator from the same start state, so the
+decisions, and every figure of an evaluation, do not depend on W (tested).
+
+Each worker compiles the task (which only loads the cached library the driver built) and
+builds its own env once; the env holds ctypes handles and is never pickled. What crosses
+the pipe is plain data: the start ``State``, the plan, the run-time obstacles (their
+validated task-file descriptions, from which each worker rebuilds the world when they
+change) and the ``Outcome``. Workers are spawned (a forked copy of a driver with live
+ctypes/OpenMP state is not safe), run single-threaded and die with the driver
+(``die_with_parent``).
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from ...env.actions import ActionSet
+from ...env.task_env import TaskEnv
+from ...sim.state import State
+from .plans import Outcome, Plan, PlanRunner
+
+_WORKER: dict[str, Any] = {}
+
+
+def _init(task: str, folder: str, actions: ActionSet, observe_time: bool, gamma: float,
+          tolerance: float, parent: int) -> None:
+    from ..data.executors import die_with_parent
+
+    die_with_parent(parent)
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from ...compiler import compile_task
+
+    compiled = compile_task(task, folder)
+    env = TaskEnv(compiled, actions=actions, solver=None, observe_time=observe_time)
+    _WORKER.update(env=env, runner=PlanRunner(env, gamma, tolerance), obstacles=())
+
+
+def _run(job: tuple[State, tuple, Plan]) -> Outcome:
+    start, obstacles, plan = job
+    if obstacles != _WORKER["obstacles"]:
+        from ...sim.obstacles import with_obstacle
+
+        env: TaskEnv = _WORKER["env"]
+        world = env.compiled.world
+        for o in obstacles:
+            world = with_obstacle(world, o)
+        env.use_world(world)
+        _WORKER["obstacles"] = obstacles
+    return _WORKER["runner"].run(start, plan)
+
+
+class PlanPool:
+    """``workers`` processes that run plans for ``env``'s task and action set, as
+    ``PlanRunner(env, gamma, tolerance)`` would in-process. Close it (or use ``with``)."""
+
+    def __init__(self, env: TaskEnv, gamma: float, tolerance: float, workers: int):
+        if workers < 1:
+            raise ValueError(f"roll-out workers must be at least 1, not {workers}")
+        c = env.compiled
+        self.env = env
+        self.workers = workers
+        self._pool = ProcessPoolExecutor(
+            workers, mp_context=get_context("spawn"), initializer=_init,
+            initargs=(str(c.path), str(Path(c.folder)), env.actions, env.obs_map.time, gamma,
+                      tolerance, os.getpid()))
+
+    def run_many(self, start: State, plans: list[Plan]) -> list[Outcome] | None:
+        """The outcomes of ``plans`` from ``start``, in order, in ``env``'s current world;
+        None when that world is not one the workers can rebuild (``TaskEnv.obstacles_added``
+        unknown), so that the caller runs them in-process."""
+        obstacles = self.env.obstacles_added
+        if obstacles is None:
+            return None
+        return list(self._pool.map(_run, [(start, obstacles, p) for p in plans]))
+
+    def close(self) -> None:
+        self._pool.shutdown(cancel_futures=True)
+
+    def __enter__(self) -> PlanPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
