@@ -19,6 +19,8 @@ ctypes/OpenMP state is not safe), run single-threaded and die with the driver
 from __future__ import annotations
 
 import os
+import signal
+import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
@@ -37,12 +39,19 @@ def _init(task: str, folder: str, actions: ActionSet, observe_time: bool, gamma:
     from ..data.executors import die_with_parent
 
     die_with_parent(parent)
+    # Ctrl-C is the driver's to handle (it closes the pool); a worker would only print
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from ...compiler import compile_task
 
     compiled = compile_task(task, folder)
     env = TaskEnv(compiled, actions=actions, solver=None, observe_time=observe_time)
     _WORKER.update(env=env, runner=PlanRunner(env, gamma, tolerance), obstacles=())
+
+
+def _ping(_: int) -> int:
+    time.sleep(0.05)  # long enough that the other pings go to other workers
+    return os.getpid()
 
 
 def _run(job: tuple[State, tuple, Plan]) -> Outcome:
@@ -73,6 +82,13 @@ class PlanPool:
             workers, mp_context=get_context("spawn"), initializer=_init,
             initargs=(str(c.path), str(Path(c.folder)), env.actions, env.obs_map.time, gamma,
                       tolerance, os.getpid()))
+        # start every worker now (spawned on demand, each compiles on start), so that the
+        # first decision is not the one that waits for them
+        seen: set[int] = set()
+        for _ in range(5):
+            seen |= set(self._pool.map(_ping, range(workers)))
+            if len(seen) >= workers:
+                break
 
     def run_many(self, start: State, plans: list[Plan]) -> list[Outcome] | None:
         """The outcomes of ``plans`` from ``start``, in order, in ``env``'s current world;
