@@ -3,7 +3,6 @@ checkout's targets (every baseline module, the step plans included, not just the
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -16,12 +15,8 @@ from reactdsl.graph.checks import nominal_start
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def test_a_baseline_controller_steps_with_this_checkouts_targets(tmp_path) -> None:
-    spec = importlib.util.spec_from_file_location("controller_bench",
-                                                  ROOT / "benchmarks" / "controller.py")
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+def test_a_baseline_controller_steps_with_this_checkouts_targets(bench_script, tmp_path) -> None:
+    bench = bench_script("controller")
     baseline = bench.load_baseline(ROOT / "reactdsl" / "control")   # this checkout as its own
     c = compile_task(ROOT / "tasks" / "lever.yaml", tmp_path)
     q0 = nominal_start(c.symbols)

@@ -3,19 +3,11 @@ the figures of each."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
-def test_the_benchmark_compares_the_same_decisions(capsys) -> None:
-    spec = importlib.util.spec_from_file_location("rollout_workers_bench",
-                                                  ROOT / "benchmarks" / "rollout_workers.py")
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+def test_the_benchmark_compares_the_same_decisions(bench_script, capsys) -> None:
+    bench = bench_script("rollout_workers")
     assert bench.main(["--episodes", "1", "--decisions", "2", "--workers", "1,2"]) == 0
     out = json.loads(capsys.readouterr().out)
     one, two = out["by_workers"]["1"], out["by_workers"]["2"]

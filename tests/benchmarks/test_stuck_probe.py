@@ -3,7 +3,6 @@ exactly (the record's modes), each gets its candidates ranked and forced; bad in
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -13,15 +12,8 @@ ROOT = Path(__file__).resolve().parents[2]
 LEVER = ROOT / "tasks" / "lever.yaml"
 
 
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_failures_are_replayed_ranked_and_forced(tmp_path: Path, capsys) -> None:
-    tables, probe = _load("tables"), _load("stuck_probe")
+def test_failures_are_replayed_ranked_and_forced(bench_script, tmp_path: Path, capsys) -> None:
+    tables, probe = bench_script("tables"), bench_script("stuck_probe")
     argv = ["lever", "--k", "1", "--trials", "2", "--episodes", "2", "--epochs", "1",
             "--max-steps", "3", "--no-planner", "--workers", "1", "--quiet", "--seed", "5",
             "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
@@ -65,8 +57,8 @@ def test_failures_are_replayed_ranked_and_forced(tmp_path: Path, capsys) -> None
         "detours" in c for r in res["trials"] for c in r["candidates"])
 
 
-def test_a_file_that_is_not_a_report_exits_2(tmp_path: Path, capsys) -> None:
-    probe = _load("stuck_probe")
+def test_a_file_that_is_not_a_report_exits_2(bench_script, tmp_path: Path, capsys) -> None:
+    probe = bench_script("stuck_probe")
     bad = tmp_path / "bad.json"
     bad.write_text('{"summary": {}}')
     assert probe.main([str(LEVER), str(bad)]) == 2

@@ -3,7 +3,6 @@ tiny training budget; a second run redoes nothing."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import time
 from pathlib import Path
@@ -13,15 +12,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _tables():
-    spec = importlib.util.spec_from_file_location("tables", ROOT / "benchmarks" / "tables.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
-    tables = _tables()
+def test_reduced_protocol_on_lever_and_resume(bench_script, tmp_path: Path, capsys) -> None:
+    tables = bench_script("tables")
     argv = ["lever", "--k", "1", "--trials", "1", "--episodes", "2", "--epochs", "1",
             "--max-steps", "3", "--no-rollout", "--planner-nodes", "60",
             "--planner-budget-s", "300", "--workers", "1", "--quiet", "--seed", "3",
@@ -74,8 +66,9 @@ def test_reduced_protocol_on_lever_and_resume(tmp_path: Path, capsys) -> None:
         assert "another recipe (episodes 2, asked 3)" in err, err
 
 
-def test_masked_policies_get_their_own_reports_and_column_head(tmp_path: Path, capsys) -> None:
-    tables = _tables()
+def test_masked_policies_get_their_own_reports_and_column_head(bench_script, tmp_path: Path,
+                                                               capsys) -> None:
+    tables = bench_script("tables")
     argv = ["lever", "--k", "1", "--trials", "1", "--episodes", "2", "--epochs", "1",
             "--max-steps", "3", "--no-rollout", "--no-planner", "--workers", "1", "--quiet",
             "--action-mask", "reachable", "--out", str(tmp_path / "out"),
@@ -104,12 +97,12 @@ def test_masked_policies_get_their_own_reports_and_column_head(tmp_path: Path, c
     assert "made without t in the observation, asked with" in capsys.readouterr().err
 
 
-def test_an_evaluation_made_by_hand_is_adopted(tmp_path: Path, capsys) -> None:
+def test_an_evaluation_made_by_hand_is_adopted(bench_script, tmp_path: Path, capsys) -> None:
     from typer.testing import CliRunner
 
     from reactdsl.cli import app
 
-    tables = _tables()
+    tables = bench_script("tables")
     argv = ["lever", "--k", "1", "--trials", "1", "--episodes", "2", "--epochs", "1",
             "--max-steps", "3", "--no-rollout", "--no-planner", "--workers", "1", "--quiet",
             "--seed", "4", "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
@@ -141,8 +134,8 @@ def test_an_evaluation_made_by_hand_is_adopted(tmp_path: Path, capsys) -> None:
     assert "evaluating 1 starts" in capsys.readouterr().err
 
 
-def test_the_table_names_the_planners_starts_where_they_differ() -> None:
-    tables = _tables()
+def test_the_table_names_the_planners_starts_where_they_differ(bench_script) -> None:
+    tables = bench_script("tables")
     stats = {"max": 1.0, "median": 1.0, "mean": 1.0, "min": 1.0}
     row = {"k": 1, "trials": 100, "preset": "bench", "success": stats,
            "execution_time_s": {k: 20.0 for k in stats}, "back_and_forth_per_episode": 0.5}
@@ -154,8 +147,9 @@ def test_the_table_names_the_planners_starts_where_they_differ() -> None:
     assert "| planner planning (CPU s) | 4.50 | 4.50 |" in out
 
 
-def test_a_roll_out_beyond_the_papers_gets_reports_of_its_own(tmp_path: Path, capsys) -> None:
-    tables = _tables()
+def test_a_roll_out_beyond_the_papers_gets_reports_of_its_own(bench_script, tmp_path: Path,
+                                                              capsys) -> None:
+    tables = bench_script("tables")
     argv = ["lever", "--k", "1", "--trials", "1", "--episodes", "2", "--epochs", "1",
             "--max-steps", "3", "--no-planner", "--workers", "1", "--quiet",
             "--out", str(tmp_path / "out"), "--runs", str(tmp_path / "runs")]
