@@ -21,10 +21,24 @@ at most ``STEP_RAD`` (rad) or ``STEP_M`` (m): a point 0.5 m from a revolute axis
 between samples, much less than the 2 cm margin plus the sphere radius, so a blocking sphere
 cannot hide between two samples.
 
+While nothing holds the object, it moves only once a gripper grasps it, and a rigid grasp
+puts the gripper frame at ``G = H · T_g⁻¹`` (``graph.grasp``: ``G⁻¹ H = T_g``), so the link
+of the gripper that *will* hold it follows the same path at
+
+    ᵒT_link = ᵒT_H · T_g⁻¹ · (ʲT_G)⁻¹      (handle in the object's joint frame, gripper frame
+                                            in its link's joint frame)
+
+for each grasp g of the object. At a sample of the path where the sphere comes within the
+margin of that link for *every* grasp of the object, whichever gripper holds it there would
+have to pass through the sphere: the path is blocked (on the lever, a sphere where the hand
+must come down onto the grip, measured in docs/results.md, session 13). Where some grasp of
+the object leaves a rotation free (``free_axis``), its link's pose is not fixed: nothing is
+said about the future grippers then.
+
 Not covered (stated, not guessed): the other links of the arm (their path depends on the arm's
 redundancy and IK branch), goals given by a ``region`` only, objects on free joints (no fixed
-path), and the gripper that *will* hold a not-yet-held object (its link is not swept here; the
-object itself is).
+path), and a handover to another grasp while the object is held (the holding gripper's link
+is swept to the goal).
 """
 
 from __future__ import annotations
@@ -38,6 +52,7 @@ import numpy as np
 import pinocchio as pin
 
 from ...viz.replay_scene import Body
+from ...world.transforms import se3
 
 if TYPE_CHECKING:
     from ...env.task_env import TaskEnv
@@ -50,6 +65,9 @@ MAX_SAMPLES = 4000
 GN_ITERS = 20
 GN_TOL = 1e-6
 """Gauss–Newton iterations per traced sample, and the row tolerance (m or rad)."""
+
+Swept = list[tuple[Body, pin.SE3]]
+"""Bodies with their poses relative to the object's joint frame."""
 
 
 @dataclass
@@ -117,7 +135,7 @@ def _routes(p: ForcedPath, q0: float, goal: float) -> list[np.ndarray]:
     return [_samples(q0, goal, step)]
 
 
-def _swept(env: TaskEnv, p: ForcedPath, bodies: list[Body]) -> list[tuple[Body, pin.SE3]]:
+def _swept(env: TaskEnv, p: ForcedPath, bodies: list[Body]) -> Swept:
     """Bodies on the path, each with its pose relative to the object's joint frame."""
     w = env.compiled.world
     model, data = w.model, w.model.createData()
@@ -139,17 +157,49 @@ def _swept(env: TaskEnv, p: ForcedPath, bodies: list[Body]) -> list[tuple[Body, 
     return out
 
 
+def _future_grips(env: TaskEnv, p: ForcedPath, bodies: list[Body]) -> list[Swept]:
+    """Where nothing holds the object now: for each grasp of it, the bodies of the gripper's
+    link at that grasp (module docstring); empty where it is held, where some grasp of it is
+    not rigid, or where a grasp's link has no bodies (then nothing is said)."""
+    w = env.compiled.world
+    model = w.model
+    state = env.compiled.graph.modes[env.state.mode].state(p.obj)
+    grasps = [g for g in w.task.grasps if g.object == p.obj]
+    if isinstance(state, frozenset) or not grasps or any(g.free_axis for g in grasps):
+        return []
+    out = []
+    for g in grasps:
+        handle = model.frames[model.getFrameId(g.handle)]
+        grip = model.frames[model.getFrameId(g.gripper)]
+        if int(handle.parentJoint) != p.joint:
+            return []
+        rel = handle.placement * se3(g).inverse() * grip.placement.inverse()
+        link = [(b, rel * b.placement) for b in bodies
+                if b.shape is not None and b.joint == int(grip.parentJoint)
+                and b.kind == "robot"]
+        if not link:
+            return []
+        out.append(link)
+    return out
+
+
 def _route_blocked(model: pin.Model, data: pin.Data, q: np.ndarray, p: ForcedPath,
-                   route: np.ndarray, swept: list[tuple[Body, pin.SE3]], sphere: coal.Sphere,
-                   tf: coal.Transform3s, clearance: float) -> bool:
-    """Whether a body on the path comes closer than ``clearance`` (m) at a sample of it."""
+                   route: np.ndarray, swept: Swept, sphere: coal.Sphere,
+                   tf: coal.Transform3s, clearance: float, grips: list[Swept] | None = None
+                   ) -> bool:
+    """Whether, at a sample of the path, a body on it comes closer than ``clearance`` (m),
+    or every grasp's future gripper link does (``grips``)."""
     q = q.copy()
     req = coal.DistanceRequest()
+
+    def near(bs: Swept, oj: pin.SE3) -> bool:
+        return any(_gap(sphere, tf, b.shape, oj * rel, req) < clearance for b, rel in bs)
+
     for qo in route:
         q[p.index] = qo
         pin.forwardKinematics(model, data, q)
         oj = data.oMi[p.joint]
-        if any(_gap(sphere, tf, b.shape, oj * rel, req) < clearance for b, rel in swept):
+        if near(swept, oj) or (grips and all(near(g, oj) for g in grips)):
             return True
     return False
 
@@ -228,8 +278,8 @@ def path_blocked(env: TaskEnv, bodies: list[Body], sphere: coal.Sphere, centre: 
                    for x in traced if x is not None):
                 return p.obj
             continue
-        swept = _swept(env, p, bodies)
-        if swept and all(_route_blocked(model, data, now, p, r, swept, sphere, tf, clearance)
-                         for r in ways):
+        swept, grips = _swept(env, p, bodies), _future_grips(env, p, bodies)
+        if (swept or grips) and all(_route_blocked(model, data, now, p, r, swept, sphere, tf,
+                                                   clearance, grips) for r in ways):
             return p.obj
     return None

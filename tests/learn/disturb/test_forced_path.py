@@ -68,6 +68,47 @@ def test_a_free_levers_own_sweep_counts_too(lever, env, start) -> None:
     assert path_blocked(env, bodies, coal.Sphere(R), upright + [0, 0.3, 0], 0.02) is None
 
 
+def _grip_link_at(lever, q: np.ndarray, qo: float, out: float) -> np.ndarray:
+    """``out`` m beyond the hand's frame, along the grip's axis, where the hand would be
+    holding the grip with the lever at ``qo``: on the hand's own link (the UR5's wrist 3),
+    clear of the lever's box."""
+    from reactdsl.world.transforms import se3
+
+    w = lever.world
+    m, d = w.model, w.model.createData()
+    q2 = q.copy()
+    q2[w.index("lever")] = qo
+    pin.forwardKinematics(m, d, q2)
+    grip = pin.updateFramePlacement(m, d, m.getFrameId("lever/grip"))
+    hand = grip * se3(lever.task.grasps[0]).inverse()
+    return hand.translation + out * grip.rotation[:, 2]
+
+
+def test_a_sphere_where_the_hand_must_hold_the_free_lever_blocks_it(
+        lever, env, start, held, monkeypatch) -> None:
+    import reactdsl.learn.disturb.forced_path as fp
+
+    env.reset(options={"state": start})  # lever=closed, nothing holds it
+    q = np.asarray(env.state.q, dtype=float)
+    bodies, sphere, m = controller_bodies(env), coal.Sphere(R), 0.02
+    on_path = _grip_link_at(lever, q, 0.0, 0.08)   # halfway to open
+    assert path_blocked(env, bodies, sphere, on_path, m) == "lever"
+    # beyond the goal the lever never goes, so neither does the hand that moves it
+    assert path_blocked(env, bodies, sphere, _grip_link_at(lever, q, 1.2, 0.08), m) is None
+    # the lever's own sweep does not reach there: it is the future grip that blocks
+    (grip,) = fp._future_grips(env, forced_paths(env)[0], bodies)
+    monkeypatch.setattr(fp, "_future_grips", lambda *a: [])
+    assert path_blocked(env, bodies, sphere, on_path, m) is None
+    # the link's pose it assumes is where the link is when the hand does hold the grip
+    env.reset(options={"state": held})
+    w = lever.world
+    md, d = w.model, w.model.createData()
+    pin.forwardKinematics(md, d, np.asarray(held.q, dtype=float))
+    b, rel = grip[0]
+    real = d.oMi[md.getJointId("lever")].inverse() * d.oMi[b.joint] * b.placement
+    np.testing.assert_allclose(rel.homogeneous, real.homogeneous, atol=2e-3)
+
+
 def test_clear_path_refuses_the_blocking_sphere_and_the_lever_still_opens(
         lever, env, held, script, open_) -> None:
     # the earlier rule ('ahead') puts the sphere on the arc ahead of the holding hand
