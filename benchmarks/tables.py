@@ -22,8 +22,9 @@ without training, evaluating or planning anything; K is then the number of polic
 found, which may be fewer than ``--k``.
 
 Resumable: every finished policy (``policy.zip``), policy evaluation
-(``OUT/<task>/policy-seed<s>.json``) and planner trial (``OUT/<task>/planner.json``, written
-after every trial) is kept and not redone when the command runs again. Progress goes to
+(``OUT/<task>/policy-seed<s>.json``), trial of an unfinished evaluation (its journal
+``….json.partial.jsonl``, ``learn.journal``) and planner trial (``OUT/<task>/planner.json``,
+written after every trial) is kept and not redone when the command runs again. Progress goes to
 stderr; the tables (Markdown) to stdout and, with every figure, to ``OUT/tables.json``.
 """
 
@@ -133,6 +134,7 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     from reactdsl.compiler import compile_task
     from reactdsl.env.observation import observes_time
     from reactdsl.learn.evaluate import evaluate
+    from reactdsl.learn.journal import journal_path
     from reactdsl.learn.policy import Policy, RolloutConfig
     from reactdsl.learn.train import PRESETS, default_out_dir, train
 
@@ -190,9 +192,10 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
         else:
             say(f"{task.stem}: policy seed {s}: evaluating {args.trials} starts "
                 f"(rollout {'on' if args.rollout else 'off'})")
+            # a stopped protocol resumes mid-evaluation too (learn.journal)
             data = evaluate(task, run / "policy.zip", trials=args.trials, seed=args.seed,
-                            rollout=rollout, workers=args.workers,
-                            progress=not args.quiet).to_json()
+                            rollout=rollout, workers=args.workers, progress=not args.quiet,
+                            journal=journal_path(report), say=say).to_json()
         data["summary"]["train"] = {k: trained[k] for k in
                                     ("transitions", "episodes", "data_s", "train_s", "epochs")}
         data["summary"]["train"]["preset"] = trained.get("preset")
@@ -200,6 +203,7 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
         # files from before t could be left out have no such key and all observed t
         data["summary"]["train"]["observe_time"] = timed
         _write(report, data)
+        journal_path(report).unlink(missing_ok=True)
         say(f"{task.stem}: policy seed {s}: success "
             f"{100 * data['summary']['success_rate']:.0f} %")
         summaries.append(data["summary"])

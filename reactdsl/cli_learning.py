@@ -412,16 +412,20 @@ def evaluate(
         return
     from .learn.evaluate import TrialOptions
     from .learn.evaluate import evaluate as run_evaluate
+    from .learn.journal import journal_path
 
+    path = output or policy.parent / f"evaluation-seed{seed}{'' if rollout else '-greedy'}.json"
     with _user_errors(file):
         opts = None if html_failures is None else \
             [TrialOptions(None, 60.0, str(html_failures))] * trials
         ev = run_evaluate(file, policy, trials=trials, seed=seed, rollout=cfg, workers=workers,
-                          options=opts, rollout_workers=rollout_workers)
+                          options=opts, rollout_workers=rollout_workers,
+                          journal=journal_path(path),
+                          say=lambda m: err.print(m, markup=False, soft_wrap=True))
     s = ev.summary()
-    path = output or policy.parent / f"evaluation-seed{seed}{'' if rollout else '-greedy'}.json"
     with _user_errors(file):
         atomic_write_text(path, json.dumps(ev.to_json(), indent=1) + "\n")
+        journal_path(path).unlink(missing_ok=True)
     table = Table(title=f"{compiled.task.name}: {s['trials']} random starts, rollout "
                   f"{cfg.describe()}", title_justify="left")
     table.add_column("measure")
@@ -477,15 +481,19 @@ def _evaluate_disturbed(file: Path, compiled: CompiledTask, policy: Path, trials
     the roll-out it runs with."""
     from .learn.disturb import DisturbSpec
     from .learn.disturb.protocol import run_protocol
+    from .learn.journal import journal_path
 
+    path = output or policy.parent / f"reactivity-seed{seed}{'' if rollout else '-greedy'}.json"
+    names = ["undisturbed", *(k.value for k in kinds)]
     with _user_errors(file):
         spec = DisturbSpec("none", drop_after, obstacle_radius, pushes, obstacle_placement)
-        rep = run_protocol(file, policy, [k.value for k in kinds], trials=trials, seed=seed,
+        rep = run_protocol(file, policy, names[1:], trials=trials, seed=seed,
                            rollout=cfg, workers=workers, spec=spec, html_failures=html_failures,
                            say=lambda m: err.print(f"run: {m}", markup=False),
-                           rollout_workers=rollout_workers)
-    path = output or policy.parent / f"reactivity-seed{seed}{'' if rollout else '-greedy'}.json"
-    atomic_write_text(path, json.dumps(rep, indent=1) + "\n")
+                           rollout_workers=rollout_workers, report=path)
+        atomic_write_text(path, json.dumps(rep, indent=1) + "\n")
+        for name in names:
+            journal_path(path, name).unlink(missing_ok=True)
     runs = rep["summary"]
     table = Table(title=f"{compiled.task.name}: {trials} random starts, rollout "
                   f"{cfg.describe()}, same starts in every column, obstacle "

@@ -113,6 +113,43 @@ def test_roll_out_workers_change_the_wall_time_not_the_result(trained: Path,
     assert res.exit_code == 2 and "rollout-workers" in res.output
 
 
+def test_an_interrupted_evaluation_resumes_with_the_trials_it_had(trained: Path,
+                                                                 tmp_path: Path) -> None:
+    from reactdsl.learn.journal import journal_path
+
+    common = ["evaluate", LEVER, "--policy", str(trained / "policy.zip"), "--trials", "3",
+              "--workers", "1", "--no-rollout"]
+    full = tmp_path / "full.json"
+    res = runner.invoke(app, [*common, "-o", str(full)])
+    assert res.exit_code == 0, res.output
+    assert not journal_path(full).exists()  # removed once the report is written
+    # what a run killed after its first two trials leaves: the journal, no report
+    from reactdsl.learn.evaluate import evaluate
+
+    part = tmp_path / "part.json"
+    evaluate(LEVER, trained / "policy.zip", trials=3, rollout=_greedy(), workers=1,
+             progress=False, journal=journal_path(part))
+    lines = journal_path(part).read_text().splitlines()
+    assert len(lines) == 4  # the header and three trials
+    journal_path(part).write_text("\n".join(lines[:3]) + "\n")
+    res = runner.invoke(app, [*common, "-o", str(part)])
+    assert res.exit_code == 0, res.output
+    assert "resuming: 2 of 3 trials kept" in res.output
+    a, b = json.loads(full.read_text()), json.loads(part.read_text())
+    assert a["trials"] == b["trials"] and b["summary"]["resumed_trials"] == 2
+    assert not journal_path(part).exists()
+    # a journal line that is not a trial of this evaluation: exit 2, not a traceback
+    journal_path(part).write_text("\n".join([lines[0], "{\"i\": 99}", lines[1]]) + "\n")
+    res = runner.invoke(app, [*common, "-o", str(part)])
+    assert res.exit_code == 2 and "not a trial record" in res.output, res.output
+
+
+def _greedy():
+    from reactdsl.learn.policy import RolloutConfig
+
+    return RolloutConfig(enabled=False)
+
+
 def test_evaluate_takes_the_rollout_size_from_the_command_line(trained: Path,
                                                               tmp_path: Path) -> None:
     report = tmp_path / "e.json"

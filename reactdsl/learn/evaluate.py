@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
@@ -159,12 +159,15 @@ def _with_stall(env, res: EpisodeResult) -> EpisodeResult:
 def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: int = 0,
              rollout: RolloutConfig | None = None, workers: int | None = None,
              build_dir: str | Path | None = None, progress: bool = True,
-             options: list[TrialOptions] | None = None, rollout_workers: int = 1
-             ) -> Evaluation:
+             options: list[TrialOptions] | None = None, rollout_workers: int = 1,
+             journal: str | Path | None = None, say=print) -> Evaluation:
     """Run ``trials`` episodes; ``rollout`` None: the task's ``learning.rollout``;
     ``options[i]``: trial i's disturbance and measurements (``disturb.trial``);
     ``rollout_workers``: processes each trial worker runs its roll-outs in (``pool``; the
-    results do not depend on it, the decisions' wall time does)."""
+    results do not depend on it, the decisions' wall time does); ``journal``: a file that
+    keeps each finished trial (``learn.journal``), so that a run stopped half-way resumes
+    with the trials it had (the caller removes it once the report is written). ``wall_s``
+    is this run's wall time; ``resumed_trials`` in the summary counts the trials kept."""
     from ..compiler import compile_task
     from .policy import Policy, RolloutConfig
 
@@ -172,32 +175,68 @@ def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: i
     Policy.load(policy, compiled)  # fail here, clearly, before any worker starts
     if rollout is None:
         rollout = RolloutConfig.from_spec(compiled.task.learning)
-    n_workers = max(1, min(workers or os.cpu_count() or 1, trials))
     args = (str(task), str(policy), None if build_dir is None else str(build_dir), rollout,
             rollout_workers)
-    results: list[EpisodeResult] = []
-    t0 = time.perf_counter()
     jobs: list[tuple] = [(seed, i) if options is None else (seed, i, options[i])
                          for i in range(trials)]
-    with _progress(progress, trials, "evaluating") as advance:
-        if n_workers == 1:
-            _init(*args)
-            try:
-                for j in jobs:
-                    results.append(_trial(j))
-                    advance(results[-1])
-            finally:
-                _WORKER.pop("decider").close()
-        else:
-            with ProcessPoolExecutor(n_workers, mp_context=get_context("spawn"),
-                                     initializer=_init, initargs=(*args, os.getpid())
-                                     ) as pool:
-                for res in pool.map(_trial, jobs):
-                    results.append(res)
-                    advance(res)
-    return Evaluation(results, rollout.enabled, seed,
-                      time.perf_counter() - t0, n_workers, str(policy), str(task),
-                      {"rollout_config": rollout.to_json()})
+    book = None if journal is None else _journal(journal, compiled, policy, trials, seed,
+                                                 rollout, options)
+    done: dict[int, EpisodeResult] = {} if book is None else book.load(say)
+    if done:
+        say(f"resuming: {len(done)} of {trials} trials kept from {book.path}")
+    todo = [(i, j) for i, j in enumerate(jobs) if i not in done]
+    n_workers = max(1, min(workers or os.cpu_count() or 1, len(todo) or 1))
+    t0 = time.perf_counter()
+
+    def finish(i: int, res: EpisodeResult) -> None:
+        done[i] = res
+        if book is not None:
+            book.append(i, res)
+        advance(res)
+
+    if book is not None:
+        book.start(done)
+    try:
+        with _progress(progress, trials, "evaluating") as advance:
+            for i in sorted(done):
+                advance(done[i])
+            if todo and n_workers == 1:
+                _init(*args)
+                try:
+                    for i, j in todo:
+                        finish(i, _trial(j))
+                finally:
+                    _WORKER.pop("decider").close()
+            elif todo:
+                with ProcessPoolExecutor(n_workers, mp_context=get_context("spawn"),
+                                         initializer=_init, initargs=(*args, os.getpid())
+                                         ) as pool:
+                    futures = {pool.submit(_trial, j): i for i, j in todo}
+                    for f in as_completed(futures):
+                        finish(futures[f], f.result())
+    finally:
+        if book is not None:
+            book.close()
+    extra: dict[str, Any] = {"rollout_config": rollout.to_json()}
+    if len(todo) < trials:
+        extra["resumed_trials"] = trials - len(todo)
+    return Evaluation([done[i] for i in range(trials)], rollout.enabled, seed,
+                      time.perf_counter() - t0, n_workers, str(policy), str(task), extra)
+
+
+def _journal(path: str | Path, compiled, policy: str | Path, trials: int, seed: int,
+             rollout: RolloutConfig, options: list[TrialOptions] | None):
+    """The journal of this evaluation: what makes its trials these trials."""
+    from dataclasses import asdict
+
+    from .common.task_hash import task_hash
+    from .journal import Journal, file_sha256
+
+    return Journal(path, {
+        "task_hash": task_hash(compiled), "policy_sha256": file_sha256(policy),
+        "trials": trials, "seed": seed, "rollout_config": rollout.to_json(),
+        "controller_revision": CONTROLLER_REVISION,
+        "options": None if options is None else [asdict(o) for o in options]})
 
 
 class _progress:

@@ -20,7 +20,8 @@ Placement rule (``placement``): ``"clear_path"`` (the default) also rejects a sp
 blocks a forced path (``forced_path``): closer than the margin m (on the controllers' shapes)
 to the volume that a 1-DOF object must sweep from its current q to its goal q, and with it the
 robot where the mode's rows pin every joint to that q (a 6-joint arm holding the object with a
-full grasp: the path is traced), else the link of a gripper that holds it rigidly. Such a
+full grasp: the path is traced), else the link of a gripper that holds it rigidly, or, while
+nothing holds it, the links of the grippers that could (a sphere in every grasp's way). Such a
 sphere makes the goal unreachable for every controller, so an episode with it measures
 impossibility, not reactivity: on ``tasks/lever.yaml`` a sphere ahead of the hand that holds
 the lever lies on the lever's arc (0 of 11 such episodes could succeed). A rejected candidate

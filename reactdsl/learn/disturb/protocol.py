@@ -79,15 +79,23 @@ def summarise(ev: Evaluation, kind: str) -> dict[str, Any]:
 def run_protocol(task: str | Path, policy: str | Path, kinds: list[str], *, trials: int,
                  seed: int = 0, rollout=None, workers: int | None = None,
                  spec: DisturbSpec | None = None, html_failures: Path | None = None,
-                 progress: bool = True, say=print, rollout_workers: int = 1
-                 ) -> dict[str, Any]:
-    """{'undisturbed': figures, <kind>: figures, ...} and each run's trials."""
+                 progress: bool = True, say=print, rollout_workers: int = 1,
+                 report: Path | None = None) -> dict[str, Any]:
+    """{'undisturbed': figures, <kind>: figures, ...} and each run's trials; ``report``: the
+    report's path, beside which each run keeps a journal (``learn.journal``; removed once
+    the report is written, by the caller)."""
+    from ..journal import journal_path
+
+    def book(kind: str) -> Path | None:
+        return None if report is None else journal_path(report, kind)
+
     base_spec = spec or DisturbSpec()
     html = None if html_failures is None else str(html_failures)
     say("undisturbed")
     base = evaluate(task, policy, trials=trials, seed=seed, rollout=rollout, workers=workers,
                     progress=progress, rollout_workers=rollout_workers,
-                    options=[TrialOptions(DisturbSpec("none"), 60.0, html)] * trials)
+                    options=[TrialOptions(DisturbSpec("none"), 60.0, html)] * trials,
+                    journal=book("undisturbed"), say=say)
     refs = [r.time_s for r in base.trials]
     runs = {"undisturbed": summarise(base, "none")}
     per_trial = {"undisturbed": [r.to_json() for r in base.trials]}
@@ -96,7 +104,8 @@ def run_protocol(task: str | Path, policy: str | Path, kinds: list[str], *, tria
         s = replace(base_spec, kind=kind)
         ev = evaluate(task, policy, trials=trials, seed=seed, rollout=rollout, workers=workers,
                       progress=progress, rollout_workers=rollout_workers,
-                      options=[TrialOptions(s, refs[i], html) for i in range(trials)])
+                      options=[TrialOptions(s, refs[i], html) for i in range(trials)],
+                      journal=book(kind), say=say)
         runs[kind] = summarise(ev, kind)
         per_trial[kind] = [r.to_json() for r in ev.trials]
     return {"task": str(task), "policy": str(policy), "seed": seed, "trials": trials,

@@ -51,6 +51,8 @@ def test_evaluate_under_every_disturbance(short, tmp_path: Path) -> None:
         page = pages / f"trial000-{kind}.html"
         assert page.is_file() == (not trials[0]["success"]), name
     assert "min clearance" in res.output and "report:" in res.output
+    # each run kept a journal while it went (learn.journal); the report written, none is left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pages", "r.json"]
 
 
 def test_run_writes_replay_and_pictures(short, tmp_path: Path) -> None:
