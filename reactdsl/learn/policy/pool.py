@@ -3,9 +3,13 @@
 The plans of one decision (``rollout``: the top-k candidates, then the detours) are
 independent — each starts from the same state in a private simulator — so W workers cut the
 wall time of the roll-out part of a decision by up to W (the batch of k plans takes ⌈k/W⌉
-plan times instead of k). The outcomes are those of the in-process ``PlanRunner``: every
-worker runs the same compiled controllers and integrator from the same start state, so the
-decisions, and every figure of an evaluation, do not depend on W (tested).
+plan times instead of k). Every worker runs the same compiled controllers and integrator from
+the same start state, so the outcomes should be those of the in-process ``PlanRunner``: they
+are on the lever (tested, detours and run-time obstacles included), but **not on dual**
+(session 13, ``benchmarks/rollout_workers.py``): plans with a random target end up to 1.4
+apart in the observation (mode switches alike), plans of mode controllers match exactly.
+The cause is not found yet (not the action set's pickling: its arrays compare equal); until
+it is, W > 1 is experimental and W = 1 (in-process) the default everywhere.
 
 Each worker compiles the task (which only loads the cached library the driver built) and
 builds its own env once; the env holds ctypes handles and is never pickled. What crosses
