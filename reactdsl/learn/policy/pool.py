@@ -8,8 +8,10 @@ the same start state, so the outcomes should be those of the in-process ``PlanRu
 are on the lever (tested, detours and run-time obstacles included), but **not on dual**
 (session 13, ``benchmarks/rollout_workers.py``): plans with a random target end up to 1.4
 apart in the observation (mode switches alike), plans of mode controllers match exactly.
-The cause is not found yet (not the action set's pickling: its arrays compare equal); until
-it is, W > 1 is experimental and W = 1 (in-process) the default everywhere.
+The cause is the native core, not the pool: in one process a random-target plan's outcome
+depends on the plans run before it despite ``Controller.reset`` (with ``REACTDSL_NATIVE=0``
+both orders and the pool agree exactly). Until that is fixed, W > 1 is experimental and
+W = 1 (in-process) the default everywhere.
 
 Each worker compiles the task (which only loads the cached library the driver built) and
 builds its own env once; the env holds ctypes handles and is never pickled. What crosses
