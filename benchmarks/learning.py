@@ -44,21 +44,12 @@ def sub(script: str, *args: str, python: bool = False) -> dict:
 def decision_latency(policy_path: Path | None, decisions: int, task: str = "lever") -> dict:
 
     from reactdsl.compiler import compile_task
-    from reactdsl.env import ActionSet, ObservationMap, TaskEnv
-    from reactdsl.learn.common.task_hash import task_hash
-    from reactdsl.learn.dqn.offline import OfflineConfig, make_model
+    from reactdsl.env import TaskEnv
     from reactdsl.learn.policy import Decider, Policy, RolloutConfig
 
     compiled = compile_task(ROOT / "tasks" / f"{task}.yaml", ROOT / "build" / "bench" / task)
-    if policy_path is not None:
-        policy = Policy.load(policy_path, compiled)
-    else:
-        from gymnasium import spaces
-
-        acts = ActionSet.from_task(compiled, 0)
-        obs = ObservationMap(compiled, compiled.task.learning.horizon_s)
-        model = make_model(OfflineConfig(), obs.space, spaces.Discrete(len(acts)))
-        policy = Policy(model, acts, task, task_hash(compiled), obs.to_json())
+    policy = (Policy.load(policy_path, compiled) if policy_path is not None
+              else Policy.untrained(compiled))
     env = TaskEnv(compiled, actions=policy.actions)
     out = {}
     for name, cfg in (("greedy", RolloutConfig(enabled=False)), ("rollout", RolloutConfig())):

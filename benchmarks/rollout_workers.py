@@ -30,23 +30,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _policy(compiled, path: Path | None):
-    from reactdsl.learn.policy import Policy
-
-    if path is not None:
-        return Policy.load(path, compiled)
-    from gymnasium import spaces
-
-    from reactdsl.env import ActionSet, ObservationMap
-    from reactdsl.learn.common.task_hash import task_hash
-    from reactdsl.learn.dqn.offline import OfflineConfig, make_model
-
-    acts = ActionSet.from_task(compiled, 0)
-    obs = ObservationMap(compiled, compiled.task.learning.horizon_s)
-    model = make_model(OfflineConfig(), obs.space, spaces.Discrete(len(acts)))
-    return Policy(model, acts, compiled.task.name, task_hash(compiled), obs.to_json())
-
-
 def episodes(compiled, policy, workers: int, n: int, seed: int, decisions: int | None
              ) -> tuple[list[list[int]], list[float]]:
     """The actions of ``n`` episodes and the wall time of every decision."""
@@ -95,10 +78,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
     from reactdsl.compiler import compile_task
+    from reactdsl.learn.policy import Policy
 
     compiled = compile_task(ROOT / "tasks" / f"{args.task}.yaml",
                             ROOT / "build" / "bench" / args.task)
-    policy = _policy(compiled, args.policy)
+    policy = (Policy.load(args.policy, compiled) if args.policy is not None
+              else Policy.untrained(compiled))
     period = 1.0 / compiled.task.learning.decision_hz
     ws = [int(w) for w in args.workers.split(",")]
     runs = {}

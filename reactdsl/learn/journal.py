@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ReactdslError
+from ..files import atomic_write_text
 from .episode import EpisodeResult
 
 FORMAT = "reactdsl-evaluation-journal"
@@ -96,15 +97,8 @@ class Journal:
     def start(self, kept: dict[int, EpisodeResult]) -> None:
         """Rewrite the journal with its header and the ``kept`` trials, then keep it open
         for ``append``."""
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(f".{self.path.name}.tmp")
-        with open(tmp, "w") as f:
-            f.write(json.dumps(self.identity) + "\n")
-            for i in sorted(kept):
-                f.write(json.dumps(_entry(i, kept[i])) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)
+        lines = [self.identity, *(_entry(i, kept[i]) for i in sorted(kept))]
+        atomic_write_text(self.path, "".join(json.dumps(x) + "\n" for x in lines))
         self._file = open(self.path, "a")  # noqa: SIM115 (closed in close())
 
     def append(self, i: int, res: EpisodeResult) -> None:

@@ -109,6 +109,20 @@ class Policy:
         return write_array_zip(path, {"policy": meta}, arrays)
 
     @classmethod
+    def untrained(cls, compiled: CompiledTask) -> Policy:
+        """A freshly initialised network over the task's own action set (targets seed 0), for
+        timing decisions: a decision costs the same whatever the weights."""
+        from gymnasium import spaces
+
+        from ...env.observation import ObservationMap
+        from ..dqn.offline import OfflineConfig, make_model
+
+        acts = ActionSet.from_task(compiled, 0)
+        obs = ObservationMap(compiled, compiled.task.learning.horizon_s)
+        model = make_model(OfflineConfig(), obs.space, spaces.Discrete(len(acts)))
+        return cls(model, acts, compiled.task.name, task_hash(compiled), obs.to_json())
+
+    @classmethod
     def load(cls, path: str | Path, compiled: CompiledTask | None = None) -> Policy:
         """Load a policy file; with ``compiled``, also check that it belongs to that task.
 
