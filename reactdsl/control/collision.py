@@ -156,6 +156,11 @@ class CollisionRows:
         self.model = world.model
         self.data = world.model.createData()
         self.geometry = world.geometry.copy()
+        # pair ids are positions in collisionPairs, assigned as ``_mode`` adds them: pairs
+        # already there (pinocchio's appendModel adds every pair between the models it
+        # joins: a world of several robot URDFs) would make addCollisionPair a no-op and
+        # hand one id to many pairs
+        self.geometry.removeAllCollisionPairs()
         self.names = [g.name for g in self.geometry.geometryObjects]
         if link_shapes not in ("hull", "capsule"):
             raise ValueError(f"link_shapes must be 'hull' or 'capsule', not {link_shapes!r}")

@@ -21,8 +21,13 @@ Revisions:
 3. The equality governor (``blocks/equality_governor.py``): rows that slow the motion
    whose velocity products σ's equalities must cancel; the reference did not move (no
    reference step needs them).
+4. Each collision pair is the pair it names in a world joined from several robot URDFs
+   (``collision.CollisionRows`` clears the pairs pinocchio's appendModel leaves): before,
+   one pair id stood for up to 69 geometry pairs, and on dual the two arms were never
+   checked against each other. Worlds of one robot URDF (lever, delta, pr2) check the same
+   pairs as in revision 3, so their results did not move; the reference did not move.
 """
 
 from __future__ import annotations
 
-CONTROLLER_REVISION = 3
+CONTROLLER_REVISION = 4

@@ -287,3 +287,23 @@ def test_link_capsules_contain_hulls(lever):
     assert meshes > 0
     with pytest.raises(ValueError):
         CollisionRows(world, cplan, graph, 0.02, 0.5, link_shapes="sphere")
+
+
+def test_each_mode_checks_its_own_pairs_in_a_world_of_two_robots():
+    """Dual joins two arm URDFs (pinocchio's appendModel, which leaves a collision pair for
+    every pair of geometries across the two models): the pairs a mode checks must be the
+    geometries of its body pairs, each once (until session 14 one pair id named up to 69
+    pairs, and the arms were never checked against each other)."""
+    world, plan, graph = _build(name="dual")
+    assert len(world.geometry.collisionPairs), "the case under test: pairs already there"
+    rows = CollisionRows(world, plan, graph, 0.01, 0.05)
+    by_body: dict[str, list[str]] = {}
+    for g, body in world.geometry_owner.items():
+        by_body.setdefault(body, []).append(g)
+    for mode in graph.modes:
+        want = sorted(tuple(sorted((ga, gb))) for a, b in plan.pairs(world, mode)
+                      for ga in by_body.get(a, []) for gb in by_body.get(b, []))
+        got = sorted(tuple(sorted(p)) for p in rows.mode_pairs(mode))
+        assert got == want, mode
+    arms = {tuple(sorted(p)) for p in rows.mode_pairs(graph.modes[0])}
+    assert ("left/panda_hand_0", "right/panda_hand_0") in arms

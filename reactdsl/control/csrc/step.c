@@ -396,6 +396,9 @@ static int tight_broad_phase(rd_core *c, const rd_mode *mp, int count) {
         }
         c->near[kept++] = p;
     }
+    /* a kept candidate's entry stays set even if a dropped one shared its geometries */
+    for (int i = 0; i < kept; ++i)
+        c->active[(long)mp->geo_a[c->near[i]] * mp->ng + mp->geo_b[c->near[i]]] = 1;
     return kept;
 }
 

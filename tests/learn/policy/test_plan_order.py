@@ -1,13 +1,14 @@
 """A plan's outcome must not depend on the plans run before it (``Controller.reset`` at every
-roll-out start). Known to fail on dual's random targets with the native core (session 13,
-docs/results.md): strict xfail, so that the fix shows up as a failure to remove the mark."""
+roll-out start). Dual's random targets broke it until session 14: pinocchio's appendModel
+had left pairs in the world's geometry, so one pair id named many pairs, and the native
+core's broad phase, dropping one of them, left another's distance uncomputed (stale from
+the plan before)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from reactdsl.compiler import compile_task
 from reactdsl.env import ActionSet, TaskEnv
@@ -16,8 +17,6 @@ from reactdsl.learn.policy.plans import PlanRunner
 ROOT = Path(__file__).resolve().parents[3]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="the native core keeps state "
-                   "across reset on the ConfigTarget path (session 13)")
 def test_a_random_target_plan_does_not_depend_on_the_plan_before(tmp_path) -> None:
     c = compile_task(ROOT / "tasks" / "dual.yaml", tmp_path)
     env = TaskEnv(c, actions=ActionSet.from_task(c, 2))
