@@ -82,6 +82,24 @@ def _check_time(where: Path, kept: bool, timed: bool) -> None:
                              "--out / --runs")
 
 
+def _check_revision(where: Path, revision: object, world) -> None:
+    """Refuse a kept policy whose data older controllers made, where a change since then
+    reaches this task (``control.revision.same_results``): its transitions are not this
+    revision's. It is never deleted; the user trains again elsewhere."""
+    from reactdsl.control.revision import CONTROLLER_REVISION, same_results
+
+    if not same_results(revision, world):
+        raise RecipeMismatch(f"{where} was trained on data of controller revision {revision}, "
+                             f"whose results on this task revision {CONTROLLER_REVISION} "
+                             "changed; train again in another --runs folder")
+
+
+def _revision(data: dict) -> object:
+    """The controller revision a kept report or run was made with (None: unknown)."""
+    return data.get("controller_revision", (data.get("summary") or {}).get(
+        "controller_revision"))
+
+
 def _rollout_tag(rollout) -> str:
     """'-standstill' and '-detours1-3' for the roll-out's options beyond the paper's."""
     if not rollout.enabled:
@@ -98,20 +116,21 @@ def _check_rollout(where: Path, kept: dict | None, wanted: dict) -> None:
                              f"{wanted}); give the same roll-out options, or another --out")
 
 
-def _adopted(run: Path, args, rollout) -> dict | None:
+def _adopted(run: Path, args, rollout, world) -> dict | None:
     """A report ``reactdsl evaluate`` left beside the policy (``evaluation-seed<N>*.json``:
     the default name, or one given with ``-o``) if it is the evaluation this protocol would
     make: of ``run/policy.zip`` and written after it, from the same starts (trials, seed),
-    with the same roll-out and controller revision; else None."""
+    with the same roll-out, by controllers that give this revision's results on ``world``
+    (``control.revision.same_results``); else None."""
     for path in sorted(run.glob(f"evaluation-seed{args.seed}*.json")):
-        data = _same_evaluation(path, run / "policy.zip", args, rollout)
+        data = _same_evaluation(path, run / "policy.zip", args, rollout, world)
         if data is not None:
             return data
     return None
 
 
-def _same_evaluation(path: Path, policy: Path, args, rollout) -> dict | None:
-    from reactdsl.control.revision import CONTROLLER_REVISION
+def _same_evaluation(path: Path, policy: Path, args, rollout, world) -> dict | None:
+    from reactdsl.control.revision import same_results
 
     try:
         data = json.loads(path.read_text())
@@ -121,7 +140,7 @@ def _same_evaluation(path: Path, policy: Path, args, rollout) -> dict | None:
                 and (s["trials"], s["seed"], s["rollout"]) == (args.trials, args.seed,
                                                                args.rollout)
                 and s.get("rollout_config") == rollout.to_json()
-                and s.get("controller_revision") == CONTROLLER_REVISION)
+                and same_results(s.get("controller_revision"), world))
     except (OSError, ValueError, KeyError, TypeError):
         return None
     return data if same else None
@@ -132,6 +151,7 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     from dataclasses import replace
 
     from reactdsl.compiler import compile_task
+    from reactdsl.control.revision import same_results
     from reactdsl.env.observation import observes_time
     from reactdsl.learn.evaluate import evaluate
     from reactdsl.learn.journal import journal_path
@@ -161,7 +181,16 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     for s in range(args.k):
         report = out / f"policy-seed{s}{tag}{rtag}.json"
         kept = json.loads(report.read_text())["summary"] if report.is_file() else None
+        if kept is not None and not args.kept_only and not same_results(
+                kept.get("controller_revision"), compiled.world):
+            say(f"{task.stem}: policy seed {s}: {report} was made by controller revision "
+                f"{kept.get('controller_revision')}, whose results on this task changed: "
+                "made again")
+            kept = None
         if kept is not None and (kept["seed"], kept["trials"]) == (args.seed, args.trials):
+            if not same_results(kept.get("controller_revision"), compiled.world):
+                say(f"{task.stem}: policy seed {s}: kept as it is, but made by controller "
+                    f"revision {kept.get('controller_revision')} (--kept-only)")
             _check_recipe(report, (kept.get("train") or {}).get("preset"), wanted)
             _check_time(report, (kept.get("train") or {}).get("observe_time", True), timed)
             _check_rollout(report, kept.get("rollout_config"), rollout.to_json())
@@ -179,13 +208,17 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
             _check_recipe(run, json.loads(train_json.read_text()).get("preset"), wanted)
             # the policy file says what it observes (older train.json files do not)
             _check_time(run, Policy.load(run / "policy.zip").observes_time, timed)
+            meta = run / "data" / "metadata.json"
+            if meta.is_file():
+                _check_revision(run, json.loads(meta.read_text()).get("controller"),
+                                compiled.world)
             say(f"{task.stem}: policy seed {s}: trained policy kept ({run})")
         else:
             say(f"{task.stem}: policy seed {s}: training ({args.preset}) -> {run}")
             train(task, out_dir=run, seed=s, preset=PRESETS[args.preset], overrides=overrides,
                   workers=args.workers, progress=not args.quiet, say=say)
         trained = json.loads(train_json.read_text())
-        data = _adopted(run, args, rollout)
+        data = _adopted(run, args, rollout, compiled.world)
         if data is not None:
             say(f"{task.stem}: policy seed {s}: evaluation by 'reactdsl evaluate' adopted "
                 f"({run})")
@@ -211,6 +244,8 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
 
 
 def planner_run(task: Path, args, out: Path) -> dict:
+    from reactdsl.compiler import compile_task
+    from reactdsl.control.revision import CONTROLLER_REVISION, same_results
     from reactdsl.plan import PlannerConfig
     from reactdsl.plan.protocol import PlannerTrial, evaluate_planner
 
@@ -226,7 +261,11 @@ def planner_run(task: Path, args, out: Path) -> dict:
     done: list[PlannerTrial] = []
     if path.is_file():
         old = json.loads(path.read_text())
-        if (old.get("budget_s"), old.get("seed", 0)) == (args.planner_budget_s, args.seed):
+        same = same_results(_revision(old), compile_task(task).world)
+        if not same:
+            say(f"{task.stem}: planner: {path} was made by controller revision "
+                f"{_revision(old)}, whose results on this task changed: planned again")
+        elif (old.get("budget_s"), old.get("seed", 0)) == (args.planner_budget_s, args.seed):
             done = [PlannerTrial(**t) for t in old["trials"]][:n]
     if len(done) >= n:
         say(f"{task.stem}: planner: {len(done)} trials kept ({path})")
@@ -243,6 +282,7 @@ def planner_run(task: Path, args, out: Path) -> dict:
         if i >= len(trials):
             trials.append(trial)
         _write(path, {"budget_s": args.planner_budget_s, "seed": args.seed,
+                      "controller_revision": CONTROLLER_REVISION,
                       "trials": [t.__dict__ for t in trials]})
 
     cfg = PlannerConfig(budget_s=args.planner_budget_s,
@@ -251,7 +291,8 @@ def planner_run(task: Path, args, out: Path) -> dict:
                           workers=args.workers,
                           progress=not args.quiet, on_trial=keep, done=done)
     summary = ev.summary()
-    _write(path, {"budget_s": args.planner_budget_s, "seed": args.seed, "summary": summary,
+    _write(path, {"budget_s": args.planner_budget_s, "seed": args.seed,
+                  "controller_revision": CONTROLLER_REVISION, "summary": summary,
                   "trials": [t.__dict__ for t in ev.trials]})
     return summary
 

@@ -30,4 +30,29 @@ Revisions:
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 CONTROLLER_REVISION = 4
+
+
+def _joined_urdfs(world: Any) -> bool:
+    """Revision 4's reach: the assembled geometry holds collision pairs (appendModel's)."""
+    return len(world.geometry.collisionPairs) > 0
+
+
+_REACH: dict[int, Callable[[Any], bool]] = {4: _joined_urdfs}
+"""Revisions whose change touches only the worlds their predicate is true of (the others:
+every world)."""
+
+
+def same_results(revision: object, world: Any) -> bool:
+    """Whether results made at controller ``revision`` are what this revision gives on
+    ``world`` (an assembled ``World``): the same revision, or an older one where each
+    change since then has a reach that leaves this world out. A missing or unknown
+    revision is never the same."""
+    if not isinstance(revision, int) or isinstance(revision, bool) \
+            or not 1 <= revision <= CONTROLLER_REVISION:
+        return False
+    return all(r in _REACH and not _REACH[r](world)
+               for r in range(revision + 1, CONTROLLER_REVISION + 1))

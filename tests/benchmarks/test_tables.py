@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from reactdsl.control.revision import CONTROLLER_REVISION
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -64,6 +66,30 @@ def test_reduced_protocol_on_lever_and_resume(bench_script, tmp_path: Path, caps
         assert exc.value.code == 2
         err = capsys.readouterr().err
         assert "another recipe (episodes 2, asked 3)" in err, err
+    # a report or planner run by older controllers whose change reaches the task: made again
+    planner = tmp_path / "out" / "lever" / "planner.json"
+    for path in (report, planner):
+        data = json.loads(path.read_text())
+        data.pop("controller_revision", None)
+        data["summary"]["controller_revision"] = 2
+        path.write_text(json.dumps(data))
+    assert tables.main(argv) == 0
+    err = capsys.readouterr().err
+    assert "made by controller revision 2, whose results on this task changed: made again" \
+        in err and "evaluation by 'reactdsl evaluate' adopted" not in err, err
+    assert "planned again" in err
+    assert json.loads(report.read_text())["summary"]["controller_revision"] == \
+        json.loads(planner.read_text())["controller_revision"] == CONTROLLER_REVISION
+    # a kept policy trained on such data is refused (never deleted)
+    meta = tmp_path / "runs" / "lever" / "policy-seed0-quick" / "data" / "metadata.json"
+    meta.write_text(meta.read_text().replace(f'"controller": {CONTROLLER_REVISION}',
+                                             '"controller": 2'))
+    report.unlink()
+    with pytest.raises(SystemExit) as exc:
+        tables.main(argv)
+    assert exc.value.code == 2
+    assert "trained on data of controller revision 2" in capsys.readouterr().err
+    assert meta.is_file()
 
 
 def test_masked_policies_get_their_own_reports_and_column_head(bench_script, tmp_path: Path,

@@ -28,3 +28,19 @@ def test_reference_belongs_to_this_revision():
         "the controller reference was re-recorded: the controllers' results changed, so bump "
         "CONTROLLER_REVISION in reactdsl/control/revision.py (data sets of the old "
         f"controllers must not resume) and add its digest {digest!r} to DIGESTS")
+
+
+def test_old_results_stand_only_where_no_change_since_reaches(tmp_path) -> None:
+    from reactdsl.control.revision import same_results
+    from reactdsl.spec import load_task
+    from reactdsl.world.assemble import assemble
+
+    tasks = Path(__file__).resolve().parents[2] / "tasks"
+    lever = assemble(load_task(tasks / "lever.yaml"), tasks)
+    dual = assemble(load_task(tasks / "dual.yaml"), tasks)
+    now = CONTROLLER_REVISION
+    assert same_results(now, lever) and same_results(now, dual)
+    # revision 4 changed the worlds joined from several robot URDFs only
+    assert same_results(3, lever) and not same_results(3, dual)
+    for bad in (2, 1, 0, None, "3", True, now + 1):
+        assert not same_results(bad, lever)
