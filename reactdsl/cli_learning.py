@@ -123,10 +123,9 @@ DetoursOpt = Annotated[str | None, typer.Option(
     show_default=False)]
 
 RolloutWorkersOpt = Annotated[int, typer.Option(
-    "--rollout-workers", min=1, help="Experimental: run each decision's roll-outs in this "
-    "many worker processes (less wall time per decision where cores are free). Known bug: on "
-    "dual, random-target plans end slightly differently in a worker than in-process, so "
-    "decisions can differ; the default 1 runs them in-process.")]
+    "--rollout-workers", min=1, help="Run each decision's roll-outs in this many worker "
+    "processes (the same decisions; less wall time per decision where cores are free); the "
+    "default 1 runs them in-process.")]
 
 
 def _detours(text: str | None) -> tuple[int, ...] | None:

@@ -4,14 +4,14 @@ The plans of one decision (``rollout``: the top-k candidates, then the detours) 
 independent — each starts from the same state in a private simulator — so W workers cut the
 wall time of the roll-out part of a decision by up to W (the batch of k plans takes ⌈k/W⌉
 plan times instead of k). Every worker runs the same compiled controllers and integrator from
-the same start state, so the outcomes should be those of the in-process ``PlanRunner``: they
-are on the lever (tested, detours and run-time obstacles included), but **not on dual**
-(session 13, ``benchmarks/rollout_workers.py``): plans with a random target end up to 1.4
-apart in the observation (mode switches alike), plans of mode controllers match exactly.
-The cause is the native core, not the pool: in one process a random-target plan's outcome
-depends on the plans run before it despite ``Controller.reset`` (with ``REACTDSL_NATIVE=0``
-both orders and the pool agree exactly). Until that is fixed, W > 1 is experimental and
-W = 1 (in-process) the default everywhere.
+the same start state, so the outcomes are those of the in-process ``PlanRunner``: on the
+lever (tested, detours and run-time obstacles included) and on dual (session 14,
+``benchmarks/rollout_workers.py``: the same 20 decisions with W = 1 and 2). Session 13 had
+found dual's random-target plans ending up to 1.4 apart: not the pool but a plan's outcome
+depending on the plans before it in one process (one collision pair id standing for many
+pairs, ``tests/learn/policy/test_plan_order.py``), fixed in controller revision 4. W = 1
+(in-process) stays the default: on 2 cores shared with other work more processes rarely
+shorten a decision.
 
 Each worker compiles the task (which only loads the cached library the driver built) and
 builds its own env once; the env holds ctypes handles and is never pickled. What crosses

@@ -36,9 +36,9 @@ controller stuck in a local minimum (a finger against the cabinet) often switche
 such detour. Measured (same policies, same 100 starts): pr2 80 / 42 / 67 % → 98 / 100 / 96 %,
 delta seed 2 88 → 100 %, the lever 100 → 100 %.
 
-Workers (``Decider(workers=W)``, ``--rollout-workers``, experimental): each batch of plans (the
-top-k, then the detours) runs in W processes (``pool``); on the lever the outcomes, and so
-the decisions, are those in-process; on dual random-target plans differ (``pool``, open).
+Workers (``Decider(workers=W)``, ``--rollout-workers``): each batch of plans (the top-k,
+then the detours) runs in W processes (``pool``), with the outcomes, and so the decisions,
+of the in-process runs (measured on the lever and dual).
 
 Repeats (``learning.rollout.avoid_repeats``, off by default; greedy decisions too): the
 actions already taken in this episode from a matching earlier state (``revisits``) are left
