@@ -215,6 +215,9 @@ def run(
     file: Task,
     policy: PolicyOpt,
     seed: Annotated[int, typer.Option(help="Seed of the random start state.")] = 0,
+    trial: Annotated[int, typer.Option(min=0, help="Start from the start of evaluate's trial "
+                                       "N with the same --seed (rng([seed, N])): a failed "
+                                       "trial replayed.")] = 0,
     start: Annotated[Path | None, typer.Option(help="Start state file (YAML: mode, q, qd) "
                                                "instead of a random start.")] = None,
     rollout: RolloutOpt = True,
@@ -259,7 +262,7 @@ def run(
         pol.check_task(compiled)
         env = TaskEnv(compiled, actions=pol.actions, observe_time=pol.observes_time)
         state = load_start(start, compiled) if start is not None else \
-            env.sampler.sample(np.random.default_rng([seed, 0]))
+            env.sampler.sample(np.random.default_rng([seed, trial]))
         decider = Decider(pol, env, RolloutConfig.from_spec(
             compiled.task.learning, enabled=rollout, actions=rollout_actions,
             steps=rollout_steps, avoid_repeats=avoid_repeats, standstill=standstill,
@@ -270,7 +273,8 @@ def run(
                                   probes=[Measure(series=True)])
         finally:
             decider.close()
-    stem = f"run-{start.stem}" if start is not None else f"run-seed{seed}"
+    stem = f"run-{start.stem}" if start is not None else \
+        f"run-seed{seed}" + (f"-trial{trial}" if trial else "")
     traj_path = trajectory or policy.parent / f"{stem}.npz"
     names = [c.name for c in compiled.world.coordinates]
     robot = np.array([c.owner != "object" for c in compiled.world.coordinates])

@@ -75,6 +75,21 @@ def test_run_writes_trajectory_and_picture(trained: Path, tmp_path: Path) -> Non
     assert traj.with_suffix(".png").stat().st_size > 1000
 
 
+def test_run_replays_the_start_of_an_evaluation_trial(trained: Path, tmp_path: Path) -> None:
+    from reactdsl.compiler import compile_task
+    from reactdsl.env import TaskEnv
+
+    env = TaskEnv(compile_task(LEVER, tmp_path / "lever"))
+    starts = [env.sampler.sample(np.random.default_rng([1, i])).q for i in (0, 2)]
+    assert np.abs(starts[0] - starts[1]).max() > 0.1
+    res = runner.invoke(app, ["run", LEVER, "--policy", str(trained / "policy.zip"),
+                              "--no-rollout", "--seed", "1", "--trial", "2"])
+    assert res.exit_code in (0, 1), res.output
+    # the first control step from rest moves q by ½ q̈ dt² at most (dt = 5 ms)
+    first = np.load(trained / "run-seed1-trial2.npz")["q"][0]
+    np.testing.assert_allclose(first, starts[1], atol=1e-3)
+
+
 def test_evaluate_reports_json(trained: Path, tmp_path: Path) -> None:
     report = tmp_path / "e.json"
     res = runner.invoke(app, ["evaluate", LEVER, "--policy", str(trained / "policy.zip"),
