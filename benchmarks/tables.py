@@ -181,14 +181,15 @@ def policy_runs(task: Path, args, out: Path) -> list[dict]:
     for s in range(args.k):
         report = out / f"policy-seed{s}{tag}{rtag}.json"
         kept = json.loads(report.read_text())["summary"] if report.is_file() else None
-        if kept is not None and not args.kept_only and not same_results(
-                kept.get("controller_revision"), compiled.world):
+        stale = kept is not None and not same_results(kept.get("controller_revision"),
+                                                      compiled.world)
+        if stale and not args.kept_only:
             say(f"{task.stem}: policy seed {s}: {report} was made by controller revision "
                 f"{kept.get('controller_revision')}, whose results on this task changed: "
                 "made again")
             kept = None
         if kept is not None and (kept["seed"], kept["trials"]) == (args.seed, args.trials):
-            if not same_results(kept.get("controller_revision"), compiled.world):
+            if stale:
                 say(f"{task.stem}: policy seed {s}: kept as it is, but made by controller "
                     f"revision {kept.get('controller_revision')} (--kept-only)")
             _check_recipe(report, (kept.get("train") or {}).get("preset"), wanted)

@@ -240,6 +240,10 @@ class CollisionRows:
                         self._pair_id[key] = len(self.geometry.collisionPairs)
                         self.geometry.addCollisionPair(pin.CollisionPair(*key))
                     pairs.append(key)
+        ids = [self._pair_id[p] for p in pairs]
+        # one id per geometry pair: the native broad phase clears a dropped pair's entry
+        if len(set(ids)) != len(ids) or len(set(pairs)) != len(pairs):
+            raise RuntimeError("a mode's collision pairs are not distinct")
         geoms = np.array(sorted({g for p in pairs for g in p}), dtype=int)
         slot = {g: i for i, g in enumerate(geoms)}
         joints = sorted({int(self._joint[g]) for g in geoms} - {0})
@@ -252,14 +256,14 @@ class CollisionRows:
         ia = np.array([slot[a] for a, _ in pairs], dtype=int)
         ib = np.array([slot[b] for _, b in pairs], dtype=int)
         return _ModePairs(
-            pair_ids=np.array([self._pair_id[p] for p in pairs], dtype=int), ia=ia, ib=ib,
+            pair_ids=np.array(ids, dtype=int), ia=ia, ib=ib,
             radius_sum=radius[ia] + radius[ib] if pairs else _EMPTY, radius=radius, geoms=geoms,
             joint_slot=np.array([jslot.get(int(self._joint[g]), -1) + 1 for g in geoms],
                                 dtype=int),
             joints=joints,
             local_center=np.concatenate((centers, np.ones((len(geoms), 1))), 1)[:, :, None],
             moving=[(i, int(g)) for i, g in enumerate(geoms) if int(g) in self._moving_local],
-            pair_list=[self._pair_id[p] for p in pairs])
+            pair_list=ids)
 
     # ---------------------------------------------------------------- data in place
     @property

@@ -164,10 +164,10 @@ def evaluate(task: str | Path, policy: str | Path, *, trials: int = 100, seed: i
     """Run ``trials`` episodes; ``rollout`` None: the task's ``learning.rollout``;
     ``options[i]``: trial i's disturbance and measurements (``disturb.trial``);
     ``rollout_workers``: processes each trial worker runs its roll-outs in (``pool``: the
-    same decisions); ``journal``: a file that
-    keeps each finished trial (``learn.journal``), so that a run stopped half-way resumes
-    with the trials it had (the caller removes it once the report is written). ``wall_s``
-    is this run's wall time; ``resumed_trials`` in the summary counts the trials kept."""
+    same decisions); ``journal``: a file that keeps each finished trial (``learn.journal``),
+    so that a run stopped half-way resumes with the trials it had (the caller removes it once
+    the report is written). ``wall_s`` is this run's wall time; ``resumed_trials`` in the
+    summary counts the trials kept."""
     from ..compiler import compile_task
     from .policy import Policy, RolloutConfig
 

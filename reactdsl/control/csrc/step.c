@@ -377,7 +377,9 @@ static double box_sphere_gap(const rd_core *c, int box, const double *x, double 
 /* The broad phase's bounding spheres are loose around long boxes (a door, a wall): drop the
    candidates whose box bound already reaches their activation distance. Their exact
    distance would be dropped after the query (collision.py: d < act), so the rows are the
-   same; only coal's cached GJK guesses of those pairs age. Returns the candidates left. */
+   same; only coal's cached GJK guesses of those pairs age. Clearing a dropped pair's entry
+   relies on no two of a mode's pairs sharing geometries (CollisionRows._mode checks it).
+   Returns the candidates left. */
 static int tight_broad_phase(rd_core *c, const rd_mode *mp, int count) {
     const int *kind = c->sp.shape_kind;
     int kept = 0;
@@ -396,9 +398,6 @@ static int tight_broad_phase(rd_core *c, const rd_mode *mp, int count) {
         }
         c->near[kept++] = p;
     }
-    /* a kept candidate's entry stays set even if a dropped one shared its geometries */
-    for (int i = 0; i < kept; ++i)
-        c->active[(long)mp->geo_a[c->near[i]] * mp->ng + mp->geo_b[c->near[i]]] = 1;
     return kept;
 }
 

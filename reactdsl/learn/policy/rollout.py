@@ -160,9 +160,8 @@ class Decider:
             self.pool = None
 
     def _run_all(self, start: State, plans: list[Plan]) -> dict[Plan, Outcome]:
-        """The outcomes of ``plans`` from ``start``: in the pool when there is one (in
-        parallel; not yet bit-identical to in-process on dual, ``pool``), else one after
-        another."""
+        """The outcomes of ``plans`` from ``start``: in the pool when there is one (the same
+        outcomes, in parallel), else one after another."""
         out = self.pool.run_many(start, plans) if self.pool is not None and plans else None
         if out is None:
             out = [self.runner.run(start, p) for p in plans]
