@@ -253,6 +253,7 @@ def run(
     from .compiler import compile_task
     from .env.task_env import TaskEnv
     from .learn.disturb import Measure
+    from .learn.disturb.measure import CONTACT_DEPTH_TOL
     from .learn.episode import run_episode
     from .learn.start_file import load_start
     from .viz.trajectory import plot_episode
@@ -291,6 +292,13 @@ def run(
     out.print("modes: " + " -> ".join(res.modes), markup=False, soft_wrap=True)
     out.print("actions: " + ", ".join(pol.actions.label(a) for a in res.actions), markup=False,
               soft_wrap=True)
+    meas = (res.extra or {}).get("measure", {})
+    if meas:
+        out.print(f"true shapes: min clearance {1000 * meas['min_clearance_m']:.1f} mm "
+                  f"({meas['closest_pair']}); touching pairs overlap at most "
+                  f"{1000 * meas['max_contact_depth_m']:.1f} mm ({meas['contact_depth_pair']}"
+                  f", {meas['pass_through_steps']} steps deeper than "
+                  f"{1000 * CONTACT_DEPTH_TOL:g} mm)", markup=False, soft_wrap=True)
     if res.decide_s:
         late = sum(d > res.period_s for d in res.decide_s)
         out.print(f"decision wall time: median {np.median(res.decide_s):.3f} s, max "
@@ -519,6 +527,9 @@ def _evaluate_disturbed(file: Path, compiled: CompiledTask, policy: Path, trials
         ("episodes with penetration (max depth m)",
          lambda r: f"{r['episodes_with_penetration']} ({r['max_penetration_m']:.4f})"),
         ("episodes closer than the margin", lambda r: str(r["episodes_below_margin"])),
+        ("episodes passing a touching pair through (max depth m)",
+         lambda r: "-" if "episodes_passing_through" not in r
+         else f"{r['episodes_passing_through']} ({r['max_contact_depth_m']:.4f})"),
         ("max hard-row violation", lambda r: f"{r['max_violation']:.2e}"),
         ("drop to re-grasp mean / max (s)", lambda r: "-" if "drop_to_regrasp_s" not in r
          else f"{fmt(r['drop_to_regrasp_s']['mean'])} / {fmt(r['drop_to_regrasp_s']['max'])}"),

@@ -79,16 +79,13 @@ from ..world.assemble import World
 from . import native
 from .barrier import SPEED_HORIZON
 from .bounding_spheres import bounding_sphere
-from .capsule_fit import capsule_of
 from .moving_obstacle import FLAT_P, FLAT_PD, FLAT_R, FLAT_W, FrameMotion, points_motion
 from .pin_views import NORMAL, POINT1, POINT2, D, DistanceResults, JointPlacements
+from .shapes import capsule_model
 
-BOX_ROUNDING = 0.003
-"""m: swept-sphere radius added to every primitive box of the controller's model (with
-``link_shapes="capsule"``): conservative like the capsules of meshes (the model contains the
-box), and its edges and corners are round, so the witness points and the normal of a
-box–box pair move continuously. Measured on dual: a held cube's corner approaching a wall
-went 2 mm below the margin, its predicted d̈ 0.43 m/s² against 0.09 realised."""
+CONTACT_ALLOWANCE = 0.001
+"""m: how far the true shapes of a touch pair (a held part and a support) may overlap: room
+for the set-down's last step, not for passing through."""
 
 _EMPTY = np.zeros(0)
 _I4 = np.eye(4)
@@ -113,6 +110,7 @@ class _ModePairs:
     local_center: np.ndarray  # (G, 4, 1) homogeneous sphere centre in the joint frame
     moving: list[tuple[int, int]]  # (slot in geoms, geometry index) of moving obstacles
     pair_list: list[int]     # pair_ids as Python ints
+    offset: np.ndarray       # (P,) added to the distance (m): 0, touch pairs their allowance
     # filled by ``CollisionRows._finish_modes`` (joint slots index ``mask`` rows: 0 = world)
     mask: np.ndarray = field(default_factory=_empty)  # (1 + J, nv) support masks
     refs: list = field(default_factory=list)  # data.oMi[j] of ``joints`` (live references)
@@ -140,11 +138,18 @@ class CollisionRows:
     BVH (``convex_meshes=False``; ``convex_meshes`` only matters with ``"hull"``).
     ``native_kernels``: use the C kernels of ``native`` where they load (else, or with
     False, the numpy implementation: the same rows, to the last bits of the sums).
+    ``touching``: also check each mode's touch pairs (``CollisionPlan.touch``: a held part
+    and the supports it can be set down on) with the contact allowance: their d is the
+    model distance plus ``margin + r_a + r_b + CONTACT_ALLOWANCE`` (r: the swept-sphere
+    radius the model added, ``BOX_ROUNDING`` on boxes), so ``d ≥ margin`` lets the true
+    shapes touch and overlap by at most ``CONTACT_ALLOWANCE`` (exact for primitives; a
+    capsule-fitted mesh keeps its capsule's excess away from the support).
     """
 
     def __init__(self, world: World, collisions: CollisionPlan, graph: ModeGraph,
                  margin: float, activation_distance: float, *, convex_meshes: bool = True,
-                 link_shapes: str = "capsule", native_kernels: bool = True):
+                 link_shapes: str = "capsule", native_kernels: bool = True,
+                 touching: bool = True):
         if world.model.nq != world.model.nv:
             raise ValueError("collision rows need nq == nv (one coordinate per dof)")
         if activation_distance <= margin:
@@ -167,14 +172,7 @@ class CollisionRows:
         self.link_shapes = link_shapes
         if link_shapes == "capsule":
             for go in self.geometry.geometryObjects:
-                if isinstance(go.geometry, coal.BVHModelBase | coal.ConvexBase):
-                    shape, local = capsule_of(go.geometry)
-                    go.geometry = shape
-                    go.placement = go.placement * local
-                elif isinstance(go.geometry, coal.Box) and BOX_ROUNDING > 0:
-                    box = go.geometry.clone()
-                    box.setSweptSphereRadius(BOX_ROUNDING)
-                    go.geometry = box
+                go.geometry, go.placement = capsule_model(go.geometry, go.placement)
         elif convex_meshes:
             for go in self.geometry.geometryObjects:
                 if isinstance(go.geometry, coal.BVHModelBase):
@@ -203,7 +201,9 @@ class CollisionRows:
         for g, name in enumerate(self.names):
             self._by_body.setdefault(world.geometry_owner[name], []).append(g)
         self._pair_id: dict[tuple[int, int], int] = {}
-        self.modes = [self._mode(collisions.pairs(world, m)) for m in graph.modes]
+        self.modes = [self._mode(collisions.pairs(world, m),
+                                 collisions.touch(world, m) if touching else [])
+                      for m in graph.modes]
         self.geometry_data = pin.GeometryData(self.geometry)
         self._pair_a = np.array([p.first for p in self.geometry.collisionPairs], dtype=int)
         self._pair_b = np.array([p.second for p in self.geometry.collisionPairs], dtype=int)
@@ -230,9 +230,12 @@ class CollisionRows:
         """Pair ids (into ``geometry.collisionPairs``) of the rows of the last ``rows`` call."""
 
     # ---------------------------------------------------------------- precomputation
-    def _mode(self, body_pairs: list[tuple[str, str]]) -> _ModePairs:
-        pairs = []
-        for a, b in body_pairs:
+    def _mode(self, body_pairs: list[tuple[str, str]],
+              touch_pairs: list[tuple[str, str]] = ()) -> _ModePairs:
+        pairs, offset = [], []
+        objects = self.geometry.geometryObjects
+        for a, b, touch in [(a, b, False) for a, b in body_pairs] + \
+                [(a, b, True) for a, b in touch_pairs]:
             for ga in self._by_body.get(a, []):
                 for gb in self._by_body.get(b, []):
                     key = (min(ga, gb), max(ga, gb))
@@ -240,6 +243,10 @@ class CollisionRows:
                         self._pair_id[key] = len(self.geometry.collisionPairs)
                         self.geometry.addCollisionPair(pin.CollisionPair(*key))
                     pairs.append(key)
+                    offset.append(self.margin + CONTACT_ALLOWANCE
+                                  + objects[ga].geometry.getSweptSphereRadius()
+                                  + objects[gb].geometry.getSweptSphereRadius() if touch
+                                  else 0.0)
         ids = [self._pair_id[p] for p in pairs]
         # one id per geometry pair: the native broad phase clears a dropped pair's entry
         if len(set(ids)) != len(ids) or len(set(pairs)) != len(pairs):
@@ -263,7 +270,7 @@ class CollisionRows:
             joints=joints,
             local_center=np.concatenate((centers, np.ones((len(geoms), 1))), 1)[:, :, None],
             moving=[(i, int(g)) for i, g in enumerate(geoms) if int(g) in self._moving_local],
-            pair_list=ids)
+            pair_list=ids, offset=np.array(offset, dtype=float))
 
     # ---------------------------------------------------------------- data in place
     @property
@@ -471,17 +478,17 @@ class CollisionRows:
             self.geometry_data.setActiveCollisionPairs(self.geometry, active, True)
             pin.computeDistances(self.geometry, self.geometry_data)
             found = self._results.array[mp.pair_ids[near]]
-            within = found[:, D] < act[near]
+            within = found[:, D] + mp.offset[near] < act[near]
             return near[within], found[within]
         hits: list[int] = []
         found_l: list[np.ndarray] = []
         gm, gd, pair_list = self.geometry, self.geometry_data, mp.pair_list
         distance = pin.computeDistance
-        act_l = act.tolist()
+        act_l, off_l = act.tolist(), mp.offset.tolist()
         for k in near.tolist():
             res = distance(gm, gd, pair_list[k])
             d = res.min_distance
-            if d < act_l[k]:
+            if d + off_l[k] < act_l[k]:
                 hits.append(k)
                 found_l.append(np.concatenate(([d], res.normal, res.getNearestPoint1(),
                                                res.getNearestPoint2())))
@@ -502,6 +509,7 @@ class CollisionRows:
         nn = np.einsum("ij,ij->i", n, n)
         if not np.abs(nn - 1.0).max() < 1e-6:  # (NaN: not unit either)
             n = self._fix_normals(d, n, x, kk, nn)
+        d += mp.offset[hit]
         n = -n                                 # from b to a
         n2 = np.concatenate((n, n))            # the normal of each witness point's row
         # per witness point: F = [n; x × n] so that nᵀ J_x = s_j ∘ (Fᵀ J), with the spatial
@@ -600,7 +608,8 @@ class _Kernels:
                 radius_sum=arr(mp.radius_sum), geo_a=arr(mp.geo_a, i32),
                 geo_b=arr(mp.geo_b, i32), pair_ids=arr(mp.pair_ids, i32),
                 slot_a=arr(mp.slots[0], i32), slot_b=arr(mp.slots[1], i32),
-                curv_a=arr(mp.curv[0]), curv_b=arr(mp.curv[1]), mask=arr(mp.mask))
+                curv_a=arr(mp.curv[0]), curv_b=arr(mp.curv[1]), mask=arr(mp.mask),
+                offset=arr(mp.offset))
             self.modes[id(mp)] = (st, ctypes.addressof(st))
         self.vs, self.centers, self.vel = np.zeros((s_max, 12)), np.zeros((g_max, 3)), \
             np.zeros((g_max, 3))

@@ -113,7 +113,7 @@ def _load(path: Path) -> ctypes.CDLL:
     lib = ctypes.CDLL(str(path))
     lib.rd_version.restype = _I
     lib.rd_version.argtypes = []
-    if lib.rd_version() != 4:
+    if lib.rd_version() != 5:
         raise CodegenError(f"{path}: unexpected kernel version")
     lib.rd_box.restype = None
     lib.rd_box.argtypes = [_I, _P, _P, _P, _D, _P, _P]
@@ -137,7 +137,7 @@ class CMode(ctypes.Structure):
                 ("slot_joint", _P), ("geo_slot", _P), ("local_center", _P), ("radius", _P),
                 ("ia", _P), ("ib", _P), ("radius_sum", _P), ("geo_a", _P), ("geo_b", _P),
                 ("pair_ids", _P), ("slot_a", _P), ("slot_b", _P), ("curv_a", _P),
-                ("curv_b", _P), ("mask", _P)]
+                ("curv_b", _P), ("mask", _P), ("offset", _P)]
 
 
 class CWorld(ctypes.Structure):

@@ -178,7 +178,7 @@ def _build(fresh: bool = False) -> Path:
 
 def _load(path: Path) -> ctypes.CDLL:
     lib = ctypes.CDLL(str(path))
-    if lib.rd_version() != 4:
+    if lib.rd_version() != 5:
         raise CodegenError(f"{path}: unexpected core version")
     lib.rd_core_new.restype, lib.rd_core_new.argtypes = _P, [_P]
     lib.rd_core_free.restype, lib.rd_core_free.argtypes = None, [_P]

@@ -26,6 +26,11 @@ Revisions:
    one pair id stood for up to 69 geometry pairs, and on dual the two arms were never
    checked against each other. Worlds of one robot URDF (lever, delta, pr2) check the same
    pairs as in revision 3, so their results did not move; the reference did not move.
+5. A held object and the supports of its placements are checked with a contact allowance
+   (``CollisionPlan.touch``, ``collision.CONTACT_ALLOWANCE``) instead of not at all: before,
+   a carried part could pass through a table on its way (dual: the cube 23–43 mm into the
+   right table, in successful episodes too). Reaches the worlds with such pairs (dual,
+   delta); lever and pr2 have none.
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-CONTROLLER_REVISION = 4
+CONTROLLER_REVISION = 5
 
 
 def _joined_urdfs(world: Any) -> bool:
@@ -41,7 +46,15 @@ def _joined_urdfs(world: Any) -> bool:
     return len(world.geometry.collisionPairs) > 0
 
 
-_REACH: dict[int, Callable[[Any], bool]] = {4: _joined_urdfs}
+def _touch_pairs(world: Any) -> bool:
+    """Revision 5's reach: some mode holds an object that has a placement with supports."""
+    from ..graph.collision_pairs import collision_plan
+    from ..graph.modes import expand
+    plan = collision_plan(world)
+    return any(plan.touch(world, m) for m in expand(world.task).modes)
+
+
+_REACH: dict[int, Callable[[Any], bool]] = {4: _joined_urdfs, 5: _touch_pairs}
 """Revisions whose change touches only the worlds their predicate is true of (the others:
 every world)."""
 

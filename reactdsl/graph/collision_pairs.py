@@ -11,6 +11,11 @@ held object and its gripper's link plus the grasp's ``contacts``; a placed objec
 placement's ``support``; a held object and the supports of all its placements (placing ends
 in contact); any object and the touching bodies of every free gripper that has a grasp on it
 (a pick, the second hand of a handover and the retreat after a release happen in contact).
+
+Of these, a held object and the supports of its placements are the mode's touch pairs
+(``touch``): they may touch but not pass through each other, so the controller checks them
+with a contact allowance instead of leaving them out (``control.collision``): a part carried
+over a table must not go into it on the way to where it is set down.
 """
 
 from __future__ import annotations
@@ -53,6 +58,18 @@ class CollisionPlan:
         for ref in grasp.contacts:
             out |= self.expand(ref)
         return out
+
+    def touch(self, world: World, mode: Mode) -> list[Pair]:
+        """Pairs left out of ``pairs`` that may touch but not overlap in ``mode``: each held
+        object and the supports of all its placements (checked pairs of ``base``)."""
+        out: set[Pair] = set()
+        objects = {o.name: o for o in world.task.objects}
+        for obj, state in mode.states:
+            if isinstance(state, frozenset):
+                for pl in objects[obj].placements.values():
+                    for ref in pl.support:
+                        out |= {_pair(obj, b) for b in self.expand(ref)}
+        return sorted((out & self.base) - set(self.pairs(world, mode)))
 
     def pairs(self, world: World, mode: Mode) -> list[Pair]:
         drop: set[Pair] = set()

@@ -41,7 +41,8 @@ def graph_json(world: World, graph: ModeGraph, lib: ConstraintLibrary, collision
             {"index": m.index, "label": m.label,
              "states": {o: state(s) for o, s in m.states},
              "constraints": lib.stacks[m.index],
-             "collision_pairs": [list(p) for p in collisions.pairs(world, m)]}
+             "collision_pairs": [list(p) for p in collisions.pairs(world, m)],
+             "touch_pairs": [list(p) for p in collisions.touch(world, m)]}
             for m in graph.modes],
         "transitions": [list(t) for t in graph.transitions],
         "start": graph.start,

@@ -9,11 +9,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from reactdsl.control.collision import BOX_ROUNDING, CollisionRows
+from reactdsl.control.collision import CollisionRows
+from reactdsl.control.shapes import BOX_ROUNDING
 from reactdsl.graph.collision_pairs import collision_plan
 from reactdsl.graph.modes import expand
 from reactdsl.spec import load_task, load_text
 from reactdsl.world.assemble import assemble
+from reactdsl.world.transforms import se3
 
 TASKS = Path(__file__).resolve().parents[2] / "tasks"
 
@@ -301,9 +303,44 @@ def test_each_mode_checks_its_own_pairs_in_a_world_of_two_robots():
     for g, body in world.geometry_owner.items():
         by_body.setdefault(body, []).append(g)
     for mode in graph.modes:
-        want = sorted(tuple(sorted((ga, gb))) for a, b in plan.pairs(world, mode)
+        body_pairs = plan.pairs(world, mode) + plan.touch(world, mode)
+        want = sorted(tuple(sorted((ga, gb))) for a, b in body_pairs
                       for ga in by_body.get(a, []) for gb in by_body.get(b, []))
         got = sorted(tuple(sorted(p)) for p in rows.mode_pairs(mode))
         assert got == want, mode
     arms = {tuple(sorted(p)) for p in rows.mode_pairs(graph.modes[0])}
     assert ("left/panda_hand_0", "right/panda_hand_0") in arms
+
+
+@pytest.mark.parametrize("kernels", [True, False])
+def test_a_held_part_may_touch_its_support_but_not_pass_through_it(kernels):
+    """A held object and the supports of its placements are touch pairs: checked with the
+    contact allowance (d = model distance + margin + r_a + r_b + CONTACT_ALLOWANCE), so
+    ``d ≥ margin`` exactly when the true shapes overlap by at most the allowance. Until
+    revision 5 they were not checked at all while the object was held, and dual's cube
+    went 23–43 mm into the right table on its way."""
+    from reactdsl.control.collision import CONTACT_ALLOWANCE
+    world, plan, graph = _build(name="dual")
+    held = next(m for m in graph.modes if m.label == "cube=right_side")
+    assert ("cube", "right_table") in plan.touch(world, held)
+    assert ("cube", "right_table") not in plan.pairs(world, held)
+    margin = 0.01
+    rows = CollisionRows(world, plan, graph, margin, 0.05, native_kernels=kernels)
+    q = world.neutral()
+    i = world.index("cube/x")
+    cube = next(o for o in world.task.objects if o.name == "cube")
+    for depth in (0.0, 0.005, 0.02):    # true overlap of the cube's bottom with the table
+        # the table's top is at z = 0.15 around (0.45, 0.40); the cube is 7 cm
+        at = pin.SE3(np.eye(3), np.array([0.45, 0.40, 0.15 + 0.035 - depth]))
+        local = se3(cube.joint).inverse() * at
+        q[i:i + 6] = [*local.translation, *pin.rpy.matrixToRpy(local.rotation)[::-1]]
+        d = rows.rows(q, np.zeros_like(q), 0.0, held)[0]
+        k = [n for n, (a, b) in enumerate(rows.row_names())
+             if {a, b} == {"cube/geom0", "right_table/geom0"}]
+        assert len(k) == 1, rows.row_names()
+        assert d[k[0]] == pytest.approx(margin + CONTACT_ALLOWANCE - depth, abs=1e-6)
+        assert (d[k[0]] >= margin) == (depth <= CONTACT_ALLOWANCE)
+    # without touching (the measures' true-shape checkers) the pair is not there
+    bare = CollisionRows(world, plan, graph, margin, 0.05, touching=False)
+    bare.rows(q, np.zeros_like(q), 0.0, held)
+    assert all({a, b} != {"cube/geom0", "right_table/geom0"} for a, b in bare.row_names())

@@ -16,6 +16,7 @@ DIGESTS = {
     2: "f9ab55d2c5cfe3beae6057ce3fa8bf46e06137aa857950d9e8446e6880f6a427",
     3: "f9ab55d2c5cfe3beae6057ce3fa8bf46e06137aa857950d9e8446e6880f6a427",
     4: "f9ab55d2c5cfe3beae6057ce3fa8bf46e06137aa857950d9e8446e6880f6a427",
+    5: "f9ab55d2c5cfe3beae6057ce3fa8bf46e06137aa857950d9e8446e6880f6a427",
 }
 
 
@@ -42,5 +43,9 @@ def test_old_results_stand_only_where_no_change_since_reaches(tmp_path) -> None:
     assert same_results(now, lever) and same_results(now, dual)
     # revision 4 changed the worlds joined from several robot URDFs only
     assert same_results(3, lever) and not same_results(3, dual)
+    # revision 5 the worlds where a held object has placements with supports
+    delta = assemble(load_task(tasks / "delta.yaml"), tasks)
+    assert same_results(4, lever) and not same_results(4, delta)
+    assert not same_results(4, dual)
     for bad in (2, 1, 0, None, "3", True, now + 1):
         assert not same_results(bad, lever)

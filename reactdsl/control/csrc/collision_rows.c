@@ -87,7 +87,8 @@ int rd_witness(const rd_mode *m, const rd_world *w, const double *qd, int count,
     for (int c = 0; c < count; ++c) {
         int p = near[c];
         const double *r = w->results + w->stride * m->pair_ids[p];
-        if (!(r[0] < act[p])) continue;
+        double dist = r[0] + m->offset[p];
+        if (!(dist < act[p])) continue;
         double nn = rd_dot3(r + 1, r + 1);
         if (!(fabs(nn - 1.0) < 1e-6)) return -1;
         double n[3] = {-r[1], -r[2], -r[3]};
@@ -120,7 +121,7 @@ int rd_witness(const rd_mode *m, const rd_world *w, const double *qd, int count,
         double v = 0.0;
         for (int j = 0; j < nv; ++j) v += row[j] * qd[j];
         hit[k] = p;
-        d[k] = r[0];
+        d[k] = dist;
         dd[k] = v;
         drift[k] = dr;
         memcpy(xa + 3 * k, r + 4, 3 * sizeof(double));

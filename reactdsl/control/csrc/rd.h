@@ -8,7 +8,7 @@
 #include <math.h>
 #include <string.h>
 
-#define RD_VERSION 4
+#define RD_VERSION 5
 
 /* np.maximum / np.minimum: NaN if either is NaN */
 static inline double rd_mx(double a, double b) { return (a > b || a != a) ? a : b; }
@@ -58,6 +58,7 @@ typedef struct {
     const int *slot_a, *slot_b; /* P: joint slot of a, b */
     const double *curv_a, *curv_b; /* P: curvature radius of a, b */
     const double *mask;         /* S x nv: support mask of each slot */
+    const double *offset;       /* P: added to the distance (m): a touch pair's allowance */
 } rd_mode;
 
 /* Kinematics and distance results the collision kernels read, and their work buffers. */

@@ -392,7 +392,7 @@ static int tight_broad_phase(rd_core *c, const rd_mode *mp, int count) {
         if (kind[gb] == 2)
             lower = rd_mx(lower, box_sphere_gap(c, gb, c->centers + 3 * mp->ia[p],
                                                 mp->radius[mp->ia[p]]));
-        if (lower >= c->act[p]) {
+        if (lower + mp->offset[p] >= c->act[p]) {
             c->active[(long)ga * mp->ng + gb] = 0;
             continue;
         }

@@ -4,7 +4,8 @@ Trial i of every run starts from the same valid random state (``default_rng([see
 and uses the same policy and decisions. The undisturbed run comes first: its trial
 durations time the obstacle and the pushes (uniform in [0.1, 0.9] of it), so they happen
 while the robot is working. Each run reports success, execution time, the smallest
-true-shape clearance, penetrations and the largest hard-row violation (``measure``), and how
+true-shape clearance, penetrations, unchecked touching pairs passing through each other and
+the largest hard-row violation (``measure``), and how
 often the disturbance happened (a drop needs a grasp that lasts ``drop_after_s``; an
 episode can end first), with success counted over those trials too.
 """
@@ -40,6 +41,9 @@ def summarise(ev: Evaluation, kind: str) -> dict[str, Any]:
         "max_penetration_m": float(max(x["max_penetration_m"] for x in m)),
         "episodes_below_margin": int(sum(x["below_margin_steps"] > 0 for x in m)),
         "max_violation": float(max(x["max_violation"] for x in m)),
+        # unchecked (touching) pairs overlapping: a held part through its support
+        "episodes_passing_through": int(sum(x.get("pass_through_steps", 0) > 0 for x in m)),
+        "max_contact_depth_m": float(max(x.get("max_contact_depth_m", 0.0) for x in m)),
         "wall_s": ev.wall_s, "workers": ev.workers,
     }
     if kind == "none":
