@@ -44,6 +44,7 @@ def run(name: str, n: int, switches: int) -> dict:
     return {
         "task": name, "episodes": n, "switches": switches, "margin": margin,
         "min_distance": float(md.min()), "median_min_distance": float(np.median(md)),
+        "closest_pair": reports[int(np.argmin(md))].closest,
         "episodes_below_margin": int((md < margin - TOL).sum()),
         "max_hard_row_violation": float(mv.max()), "episodes_over_hard_tol": int((mv > TOL).sum()),
         "max_limit_violation": float(max(r.max_limit_violation for r in reports)),

@@ -35,6 +35,8 @@ class SafetyReport:
     clipped: int
     switches: int
     finite: bool
+    closest: str = ""
+    """Geometry pair of ``min_distance`` ('a – b'), at the mode's time (t, s)."""
 
 
 def random_targets(compiled: CompiledTask, n: int, rng: np.random.Generator) -> list[np.ndarray]:
@@ -76,6 +78,7 @@ def random_switching(compiled: CompiledTask, controller: Controller, state: Stat
     steps_per = max(1, round(period / sim.dt))
     worst = lim = 0.0
     min_d = np.inf
+    closest = ""
     finite = True
     for _ in range(switches):
         target = targets[rng.integers(len(targets))]
@@ -86,11 +89,14 @@ def random_switching(compiled: CompiledTask, controller: Controller, state: Stat
             worst, lim = max(worst, v), max(lim, lv)
             if checker is not None:
                 d = checker.rows(sim.state.q, sim.state.qd, sim.state.t, sim.state.mode)[0]
-                if len(d):
-                    min_d = min(min_d, float(d.min()))
+                if len(d) and d.min() < min_d:
+                    min_d = float(d.min())
+                    a, b = checker.row_names()[int(np.argmin(d))]
+                    closest = f"{a} – {b} ({compiled.graph.modes[sim.state.mode].label}, " \
+                              f"t = {sim.state.t:.2f} s)"
     e = sim.events
     return SafetyReport(e.steps, worst, lim, min_d, e.braked, e.relaxed, e.clipped, len(e.switches),
-                        finite)
+                        finite, closest)
 
 
 def spread_states(compiled: CompiledTask, checker: CollisionRows, n: int) -> list[State]:
