@@ -59,32 +59,30 @@ class CollisionPlan:
             out |= self.expand(ref)
         return out
 
+    def _held_supports(self, world: World, mode: Mode) -> set[Pair]:
+        """Each held object × the supports of all its placements (placing ends in contact)."""
+        objects = {o.name: o for o in world.task.objects}
+        return {_pair(obj, b) for obj, state in mode.states if isinstance(state, frozenset)
+                for pl in objects[obj].placements.values() for ref in pl.support
+                for b in self.expand(ref)}
+
     def touch(self, world: World, mode: Mode) -> list[Pair]:
         """Pairs left out of ``pairs`` that may touch but not overlap in ``mode``: each held
         object and the supports of all its placements (checked pairs of ``base``)."""
-        out: set[Pair] = set()
-        objects = {o.name: o for o in world.task.objects}
-        for obj, state in mode.states:
-            if isinstance(state, frozenset):
-                for pl in objects[obj].placements.values():
-                    for ref in pl.support:
-                        out |= {_pair(obj, b) for b in self.expand(ref)}
-        return sorted((out & self.base) - set(self.pairs(world, mode)))
+        return sorted(self._held_supports(world, mode) & self.base)
 
     def pairs(self, world: World, mode: Mode) -> list[Pair]:
         drop: set[Pair] = set()
         objects = {o.name: o for o in world.task.objects}
         busy = {world.task.grasps[i].gripper for i, g in enumerate(world.task.grasps)
                 if g.label in mode.grasps()}
+        # a held object may touch where it can be put down (``touch`` checks those)
+        drop |= self._held_supports(world, mode)
         for obj, state in mode.states:
             if isinstance(state, frozenset):
                 for g in world.task.grasps:
                     if g.label in state:
                         drop |= {_pair(obj, b) for b in self.touching(world, g)}
-                # a held object may touch where it can be put down: placing ends in contact
-                for pl in objects[obj].placements.values():
-                    for ref in pl.support:
-                        drop |= {_pair(obj, b) for b in self.expand(ref)}
             else:
                 for ref in objects[obj].placements[state].support:
                     drop |= {_pair(obj, b) for b in self.expand(ref)}
